@@ -1,0 +1,5 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
+function(point_set_emd_3_add_example name)
+  add_executable(${name} ${name}.cpp)
+  target_link_libraries(${name} PRIVATE CGAL::Point_set_EMD_3)
+endfunction()
