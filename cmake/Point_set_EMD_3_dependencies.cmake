@@ -18,6 +18,15 @@ if(POINT_SET_EMD_3_WITH_CHOLMOD)
   find_library(SUITESPARSE_CONFIG_LIBRARY suitesparseconfig)
   if(CHOLMOD_INCLUDE_DIR AND CHOLMOD_LIBRARY AND SUITESPARSE_CONFIG_LIBRARY)
     set(POINT_SET_EMD_3_CHOLMOD_FOUND TRUE)
+    if(NOT TARGET Point_set_EMD_3_CHOLMOD)
+      # An imported target, so that the exported package target refers to it by name
+      # and an installed copy finds CHOLMOD again on the consumer's machine.
+      add_library(Point_set_EMD_3_CHOLMOD INTERFACE IMPORTED)
+      set_target_properties(Point_set_EMD_3_CHOLMOD PROPERTIES
+        INTERFACE_INCLUDE_DIRECTORIES "${CHOLMOD_INCLUDE_DIR}"
+        INTERFACE_LINK_LIBRARIES "${CHOLMOD_LIBRARY};${SUITESPARSE_CONFIG_LIBRARY}"
+        INTERFACE_COMPILE_DEFINITIONS CGAL_POINT_SET_EMD_3_USE_CHOLMOD)
+    endif()
   endif()
 endif()
 
@@ -27,8 +36,6 @@ function(point_set_emd_3_link_dependencies target)
     target_link_libraries(${target} INTERFACE CGAL::TBB_support)
   endif()
   if(POINT_SET_EMD_3_CHOLMOD_FOUND)
-    target_include_directories(${target} INTERFACE ${CHOLMOD_INCLUDE_DIR})
-    target_link_libraries(${target} INTERFACE ${CHOLMOD_LIBRARY} ${SUITESPARSE_CONFIG_LIBRARY})
-    target_compile_definitions(${target} INTERFACE CGAL_POINT_SET_EMD_3_USE_CHOLMOD)
+    target_link_libraries(${target} INTERFACE Point_set_EMD_3_CHOLMOD)
   endif()
 endfunction()
