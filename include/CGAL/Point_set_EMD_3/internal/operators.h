@@ -1,0 +1,103 @@
+// SPDX-License-Identifier: GPL-3.0-or-later
+//
+// The operators of the paper on the package's working copy of a point set,
+// shared by the public functions: neighbourhoods, frames, structure measure,
+// Laplacian and signal. Everything here works on copies; nothing the caller owns
+// is touched.
+
+#ifndef CGAL_POINT_SET_EMD_3_INTERNAL_OPERATORS_H
+#define CGAL_POINT_SET_EMD_3_INTERNAL_OPERATORS_H
+
+#include <CGAL/Point_set_EMD_3/exceptions.h>
+#include <CGAL/Point_set_EMD_3/internal/concurrency.h>
+#include <CGAL/Point_set_EMD_3/internal/laplacian.h>
+#include <CGAL/Point_set_EMD_3/internal/local_geometry.h>
+#include <CGAL/Point_set_EMD_3/internal/point_cloud.h>
+
+#include <Eigen/Sparse>
+
+#include <vector>
+
+namespace CGAL {
+namespace Point_set_EMD_3 {
+namespace internal {
+
+typedef Eigen::SparseMatrix<double, Eigen::RowMajor> Row_matrix;
+
+/// Neighbourhoods, frames and scales of a point set.
+struct Local_geometry
+{
+  Local_points cloud;
+  Neighborhood neighborhood;
+  std::vector<Local_frame> frames;
+  double spacing = 0;             ///< mean nearest-neighbour distance h
+  double neighborhood_radius = 0; ///< mean distance to the k-th neighbour
+
+  std::size_t size() const { return cloud.size(); }
+};
+
+/// Validates `cloud` (throws `Invalid_input`) and computes its local geometry.
+/// Returns false if cancelled.
+template <typename ConcurrencyTag>
+bool build_local_geometry(Local_points cloud, unsigned int k, Local_geometry& g,
+                          Progress& progress, double from = 0.0, double to = 1.0)
+{
+  check_point_set(cloud, k);
+  g.cloud = std::move(cloud);
+  progress.enter_stage(from, from + 0.7 * (to - from));
+  if (!compute_neighborhood<ConcurrencyTag>(g.cloud, k, g.neighborhood, progress))
+    return false;
+  g.spacing = mean_spacing(g.neighborhood);
+  g.neighborhood_radius = mean_neighborhood_radius(g.neighborhood);
+  if (!(g.neighborhood_radius > 0))
+    throw Invalid_input("every point coincides with its k nearest neighbours: "
+                        "no spacing to derive the defaults from");
+  if (!(g.spacing > 0)) // every point has an exact duplicate
+    g.spacing = g.neighborhood_radius / std::sqrt(double(k));
+  progress.enter_stage(from + 0.7 * (to - from), to);
+  return compute_principal_frames<ConcurrencyTag>(g.cloud, g.neighborhood, g.frames, progress);
+}
+
+/// Structure measure D (Eq. 13-16); θ <= 0 selects the default.
+template <typename ConcurrencyTag>
+bool structure_measure(const Local_geometry& g, double theta, std::vector<double>& D,
+                       Progress& progress)
+{
+  if (theta <= 0)
+    theta = default_theta(g.spacing);
+  return compute_structure_measure_values<ConcurrencyTag>(g.cloud, g.neighborhood, g.frames,
+                                                          theta, D, progress);
+}
+
+/// Laplacian (Eq. 8; Eq. 17 when `D` is not empty); α <= 0 selects the default.
+template <typename ConcurrencyTag>
+bool laplacian(const Local_geometry& g, double alpha, const std::vector<double>& D,
+               Row_matrix& L, Progress& progress, double from = 0.0, double to = 1.0)
+{
+  if (alpha <= 0)
+    alpha = default_alpha(g.neighborhood_radius);
+  std::vector<double> A;
+  progress.enter_stage(from, 0.5 * (from + to));
+  if (!compute_voronoi_areas<ConcurrencyTag>(g.cloud, g.neighborhood, g.frames, A, progress))
+    return false;
+  progress.enter_stage(0.5 * (from + to), to);
+  return assemble_laplacian<ConcurrencyTag>(g.cloud, g.neighborhood, g.frames, A, D, alpha, L,
+                                            progress);
+}
+
+/// Signal f_i = n_i · δ_i (Eq. 2) with δ = L P (Eq. 3).
+inline std::vector<double> laplacian_signal(const Local_geometry& g, const Row_matrix& L,
+                                            const std::vector<Vec3>& normals)
+{
+  const std::vector<Vec3> delta = laplacian_coordinates(g.cloud, L);
+  std::vector<double> f(g.size());
+  for (std::size_t i = 0; i < g.size(); ++i)
+    f[i] = normals[i].dot(delta[i]);
+  return f;
+}
+
+} // namespace internal
+} // namespace Point_set_EMD_3
+} // namespace CGAL
+
+#endif // CGAL_POINT_SET_EMD_3_INTERNAL_OPERATORS_H

@@ -1,0 +1,149 @@
+// SPDX-License-Identifier: GPL-3.0-or-later
+//
+// The Laplacian signal f = n · δ of a point set (Section 3.2, Eq. 2-3).
+
+#ifndef CGAL_COMPUTE_LAPLACIAN_SIGNAL_H
+#define CGAL_COMPUTE_LAPLACIAN_SIGNAL_H
+
+#include <CGAL/Point_set_EMD_3/exceptions.h>
+#include <CGAL/Point_set_EMD_3/parameters.h>
+#include <CGAL/Point_set_EMD_3/internal/normals.h>
+#include <CGAL/Point_set_EMD_3/internal/operators.h>
+
+#include <CGAL/Named_function_parameters.h>
+#include <CGAL/boost/graph/named_params_helper.h>
+
+#include <functional>
+#include <vector>
+
+namespace CGAL {
+namespace Point_set_EMD_3 {
+namespace internal {
+
+/// The normals of Eq. 2: the user's `normal_map` when given, otherwise estimated
+/// by jet fitting and oriented by a minimum spanning tree (both CGAL's).
+template <typename ConcurrencyTag, typename PointRange, typename NamedParameters>
+std::vector<Vec3> signal_normals(const PointRange& points, const Local_points& cloud,
+                                 unsigned int k, const NamedParameters& np)
+{
+  if constexpr (!CGAL::parameters::is_default_parameter<NamedParameters,
+                                                        CGAL::internal_np::normal_t>::value)
+    return read_normals(points, CGAL::parameters::get_parameter(np, CGAL::internal_np::normal_map));
+  else
+    return estimate_oriented_normals<ConcurrencyTag>(cloud, k);
+}
+
+} // namespace internal
+} // namespace Point_set_EMD_3
+
+/**
+   \ingroup PkgPointSetEMD3Ref
+
+   Computes the signal f_i = n_i · δ_i of Eq. 2, with δ = L P the Laplacian
+   coordinates of Eq. 3 (L from `point_set_laplacian_matrix()`, isotropic), and
+   writes it through the `signal_map` named parameter.
+
+   Sign convention: since L approximates the Laplace-Beltrami operator, δ_i is the
+   mean-curvature vector -(κ1 + κ2) n_i, and f_i = -(κ1 + κ2) with respect to the
+   normals used: f is negative where the surface bulges towards its normals (a
+   sphere of radius R with outward normals has f = -2/R), positive in concave
+   regions, and 0 on planes. f has the dimension of an inverse length; f · h, with
+   h the mean spacing, is invariant under scaling.
+
+   The normals are read from `normal_map` when it is given. Otherwise they are
+   estimated with `CGAL::jet_estimate_normals()` over the same `k` neighbours and
+   oriented with `CGAL::mst_orient_normals()`, whose seed is the highest point,
+   oriented upwards: closed surfaces get outward normals.
+
+   \tparam ConcurrencyTag `CGAL::Sequential_tag` or `CGAL::Parallel_tag`.
+   \tparam PointRange a model of `ConstRange`.
+
+   \param points the input points; they are not modified.
+   \param k the number of nearest neighbours (at least 2).
+   \param np a sequence of named parameters among the ones listed below.
+
+   \cgalNamedParamsBegin
+     \cgalParamNBegin{signal_map}
+       \cgalParamDescription{the output: a property map receiving f of every point
+                             (`CGAL::Point_set_EMD_3::parameters::signal_map()`)}
+       \cgalParamType{a model of `WritablePropertyMap` with value type `double`}
+       \cgalParamDefault{none: this parameter is required}
+     \cgalParamNEnd
+     \cgalParamNBegin{normal_map}
+       \cgalParamDescription{oriented normals of the points; they need not be unit vectors}
+       \cgalParamType{a model of `ReadablePropertyMap` whose value type is `geom_traits::Vector_3`}
+       \cgalParamDefault{estimated and oriented as described above}
+     \cgalParamNEnd
+     \cgalParamNBegin{alpha}
+       \cgalParamDescription{α of Eq. 4, as for `point_set_laplacian_matrix()`}
+       \cgalParamType{`double`, positive}
+       \cgalParamDefault{r² / 8, r the mean distance to the k-th neighbour}
+     \cgalParamNEnd
+     \cgalParamNBegin{point_map}
+       \cgalParamDescription{a property map associating points to the elements of `points`}
+       \cgalParamType{a model of `ReadablePropertyMap` whose value type is `geom_traits::Point_3`}
+       \cgalParamDefault{`CGAL::Identity_property_map<geom_traits::Point_3>`}
+     \cgalParamNEnd
+     \cgalParamNBegin{callback}
+       \cgalParamDescription{called with the progress in [0, 1]; returning `false` cancels}
+       \cgalParamType{`std::function<bool(double)>`}
+       \cgalParamDefault{none}
+     \cgalParamNEnd
+     \cgalParamNBegin{geom_traits}
+       \cgalParamDescription{an instance of a geometric traits class}
+       \cgalParamType{a model of `Kernel`}
+       \cgalParamDefault{a kernel deduced from the point type with `CGAL::Kernel_traits`}
+     \cgalParamNEnd
+   \cgalNamedParamsEnd
+
+   \return `true` on completion, `false` if the callback cancelled; then nothing was written.
+   \throw CGAL::Point_set_EMD_3::Invalid_input as `point_set_laplacian_matrix()`, and for a
+          zero or non-finite normal.
+*/
+template <typename ConcurrencyTag, typename PointRange, typename NamedParameters>
+bool compute_laplacian_signal(const PointRange& points, unsigned int k,
+                              const NamedParameters& np)
+{
+  CGAL_POINT_SET_EMD_3_CHECK_CONCURRENCY_TAG(ConcurrencyTag);
+  namespace EMD = Point_set_EMD_3;
+  using parameters::choose_parameter;
+  using parameters::get_parameter;
+  typedef Point_set_processing_3_np_helper<PointRange, NamedParameters> NP_helper;
+
+  static_assert(!parameters::is_default_parameter<NamedParameters,
+                                                  EMD::internal_np::signal_map_t>::value,
+                "compute_laplacian_signal(): the named parameter signal_map "
+                "(CGAL::Point_set_EMD_3::parameters::signal_map(map)) is required");
+
+  const auto point_map = NP_helper::get_const_point_map(points, np);
+  auto f_map = get_parameter(np, EMD::internal_np::signal_map);
+  const double alpha = choose_parameter(get_parameter(np, EMD::internal_np::alpha), 0.0);
+  const std::function<bool(double)> callback =
+    choose_parameter(get_parameter(np, internal_np::callback), std::function<bool(double)>());
+  if (!parameters::is_default_parameter<NamedParameters, EMD::internal_np::alpha_t>::value)
+    EMD::internal::check_positive_parameter(alpha, "alpha");
+
+  EMD::internal::Local_points cloud = EMD::internal::read_points(points, point_map);
+  EMD::internal::check_point_set(cloud, k);
+  const std::vector<EMD::internal::Vec3> normals =
+    EMD::internal::signal_normals<ConcurrencyTag>(points, cloud, k, np);
+
+  EMD::internal::Progress progress(callback);
+  EMD::internal::Local_geometry geometry;
+  EMD::internal::Row_matrix L;
+  if (!EMD::internal::build_local_geometry<ConcurrencyTag>(std::move(cloud), k, geometry,
+                                                          progress, 0.0, 0.5))
+    return false;
+  if (!EMD::internal::laplacian<ConcurrencyTag>(geometry, alpha, {}, L, progress, 0.5, 1.0))
+    return false;
+  const std::vector<double> f = EMD::internal::laplacian_signal(geometry, L, normals);
+
+  std::size_t i = 0;
+  for (const auto& item : points)
+    put(f_map, item, f[i++]);
+  return true;
+}
+
+} // namespace CGAL
+
+#endif // CGAL_COMPUTE_LAPLACIAN_SIGNAL_H
