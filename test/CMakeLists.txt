@@ -12,6 +12,13 @@ function(point_set_emd_3_add_test name)
   set_tests_properties(${name} PROPERTIES TIMEOUT 1200)
 endfunction()
 
+# --- test support
+point_set_emd_3_add_test(test_shapes_selftest)
+
 # --- foundation (issue 2)
 # --- decomposition and applications (issue 3)
 # --- install / find_package consumer test
+add_test(NAME install_consumer
+  COMMAND ${CMAKE_COMMAND} -DBUILD_DIR=${CMAKE_BINARY_DIR} -DSOURCE_DIR=${PROJECT_SOURCE_DIR}
+          -P ${CMAKE_CURRENT_SOURCE_DIR}/install_consumer.cmake)
+set_tests_properties(install_consumer PROPERTIES TIMEOUT 600)
