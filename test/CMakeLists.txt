@@ -16,6 +16,8 @@ endfunction()
 point_set_emd_3_add_test(test_shapes_selftest)
 
 # --- foundation (issue 2)
+point_set_emd_3_add_test(test_operators)
+point_set_emd_3_add_test(test_robustness)
 # --- decomposition and applications (issue 3)
 # --- install / find_package consumer test
 add_test(NAME install_consumer

@@ -112,7 +112,8 @@ inline void check_point_set(const Local_points& cloud, unsigned int k)
     cov += (q - centroid) * (q - centroid).transpose();
   Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig(cov, Eigen::EigenvaluesOnly);
   const Vec3 lambda = eig.eigenvalues(); // ascending
-  if (!(lambda(1) > 1e-20 * lambda(2)))
+  // (The eigen solver is accurate to ~1e-16 of the largest eigenvalue.)
+  if (!(lambda(1) > 1e-12 * lambda(2)))
     throw Invalid_input("the points are collinear: no tangent plane, so the structure "
                         "measure (Eq. 16) and the Laplacian (Eq. 8) are undefined");
 }
