@@ -1,0 +1,399 @@
+// SPDX-License-Identifier: GPL-3.0-or-later
+//
+// Sparse Cholesky factorisation of a symmetric positive definite matrix with a
+// reusable symbolic analysis, plus a preconditioned conjugate-gradient helper.
+//
+// Backend: CHOLMOD (SuiteSparse) supernodal LL' when CGAL_POINT_SET_EMD_3_USE_CHOLMOD
+// is defined (the CMake target CGAL::Point_set_EMD_3 defines it when CHOLMOD is found),
+// Eigen::SimplicialLDLT otherwise.  Internal header: users never include it directly.
+
+#ifndef CGAL_POINT_SET_EMD_3_INTERNAL_SPARSE_CHOLESKY_H
+#define CGAL_POINT_SET_EMD_3_INTERNAL_SPARSE_CHOLESKY_H
+
+#include <Eigen/Core>
+#include <Eigen/SparseCore>
+
+#ifdef CGAL_POINT_SET_EMD_3_USE_CHOLMOD
+#  include <cholmod.h>
+#else
+#  include <Eigen/SparseCholesky>
+#endif
+
+#include <cmath>
+#include <cstring>
+#include <limits>
+#include <memory>
+#include <utility>
+
+namespace CGAL {
+namespace Point_set_EMD_3 {
+namespace internal {
+
+/// \cond SKIP_IN_MANUAL
+
+/// Fill-reducing ordering used by `Sparse_cholesky::analyze()`.
+enum class Cholesky_ordering
+{
+  Automatic, ///< the backend's default (CHOLMOD: AMD, then METIS if AMD fills a lot)
+  AMD,       ///< approximate minimum degree
+  METIS,     ///< METIS nested dissection (CHOLMOD only; AMD in the Eigen fallback)
+  NESDIS     ///< CHOLMOD's own nested dissection (CHOLMOD only; AMD in the fallback)
+};
+
+/// Cholesky factorisation of a sparse symmetric positive definite matrix.
+///
+/// The matrix is given as a column-major `Eigen::SparseMatrix<double>` that stores
+/// both triangles or only the upper one (the CHOLMOD backend reads the upper
+/// triangle, the Eigen backend the upper triangle too).  Usage:
+/// `analyze(A)` once per sparsity pattern, then `factorize(A')` for every matrix A'
+/// with the same pattern (explicit zeros count as entries), then `solve(B)` as often
+/// as needed.  `compute(A)` = `analyze(A)` + `factorize(A)`.
+///
+/// `solve()` is `const` but uses internal workspace: one object must not be used by
+/// several threads at the same time.  Objects are movable, not copyable.
+class Sparse_cholesky
+{
+public:
+  typedef Eigen::SparseMatrix<double, Eigen::ColMajor, int> SpMat;
+
+  explicit Sparse_cholesky(Cholesky_ordering ordering = Cholesky_ordering::Automatic)
+    : m_ordering(ordering)
+  {
+#ifdef CGAL_POINT_SET_EMD_3_USE_CHOLMOD
+    m_common.reset(new cholmod_common);
+    cholmod_start(m_common.get());
+    cholmod_common& c = *m_common;
+    c.print = 0;              // errors are reported through info()
+    c.error_handler = nullptr;
+    c.supernodal = CHOLMOD_SUPERNODAL;
+    c.final_ll = 1;
+    switch(ordering) {
+      case Cholesky_ordering::Automatic: break;
+      case Cholesky_ordering::AMD:
+        c.nmethods = 1; c.method[0].ordering = CHOLMOD_AMD; c.postorder = 1; break;
+      case Cholesky_ordering::METIS:
+        c.nmethods = 1; c.method[0].ordering = CHOLMOD_METIS; c.postorder = 1; break;
+      case Cholesky_ordering::NESDIS:
+        c.nmethods = 1; c.method[0].ordering = CHOLMOD_NESDIS; c.postorder = 1; break;
+    }
+#endif
+  }
+
+  ~Sparse_cholesky() { release(); }
+
+  Sparse_cholesky(const Sparse_cholesky&) = delete;
+  Sparse_cholesky& operator=(const Sparse_cholesky&) = delete;
+
+  Sparse_cholesky(Sparse_cholesky&& other) noexcept { swap(other); }
+  Sparse_cholesky& operator=(Sparse_cholesky&& other) noexcept
+  {
+    if(this != &other) { release(); swap(other); }
+    return *this;
+  }
+
+  /// Name of the active backend, for logs and benchmarks.
+  static const char* backend_name()
+  {
+#ifdef CGAL_POINT_SET_EMD_3_USE_CHOLMOD
+    return "CHOLMOD supernodal LLt";
+#else
+    return "Eigen SimplicialLDLT";
+#endif
+  }
+
+  /// Symbolic analysis (ordering + symbolic factor). Once per sparsity pattern.
+  bool analyze(const SpMat& A)
+  {
+    m_info = Eigen::InvalidInput;
+    m_factorized = false;
+    if(A.rows() != A.cols())
+      return false;
+    m_n = A.rows();
+#ifdef CGAL_POINT_SET_EMD_3_USE_CHOLMOD
+    free_factor();
+    cholmod_sparse view = make_view(A);
+    m_factor = cholmod_analyze(&view, m_common.get());
+    if(m_factor == nullptr || m_common->status < CHOLMOD_OK) {
+      free_factor();
+      return false;
+    }
+#else
+    m_ldlt.reset(new Eigen::SimplicialLDLT<SpMat, Eigen::Upper, Eigen::AMDOrdering<int>>());
+    m_ldlt->analyzePattern(A);
+    if(m_ldlt->info() != Eigen::Success)
+      return false;
+#endif
+    m_analyzed = true;
+    m_info = Eigen::Success;
+    return true;
+  }
+
+  /// Numeric factorisation of a matrix with the pattern given to `analyze()`.
+  bool factorize(const SpMat& A)
+  {
+    m_factorized = false;
+    if(!m_analyzed || A.rows() != m_n || A.cols() != m_n) {
+      m_info = Eigen::InvalidInput;
+      return false;
+    }
+#ifdef CGAL_POINT_SET_EMD_3_USE_CHOLMOD
+    cholmod_sparse view = make_view(A);
+    const int ok = cholmod_factorize(&view, m_factor, m_common.get());
+    if(!ok || m_common->status == CHOLMOD_NOT_POSDEF
+       || static_cast<Eigen::Index>(m_factor->minor) < m_n) {
+      m_info = Eigen::NumericalIssue;
+      return false;
+    }
+    if(m_common->status < CHOLMOD_OK) {
+      m_info = Eigen::NumericalIssue;
+      return false;
+    }
+#else
+    m_ldlt->factorize(A);
+    if(m_ldlt->info() != Eigen::Success) {
+      m_info = m_ldlt->info();
+      return false;
+    }
+    // SimplicialLDLT does not fail on indefinite matrices: check D > 0.
+    const auto& D = m_ldlt->vectorD();
+    for(Eigen::Index i = 0; i < D.size(); ++i)
+      if(!(D[i] > 0)) { m_info = Eigen::NumericalIssue; return false; }
+#endif
+    m_factorized = true;
+    m_info = Eigen::Success;
+    return true;
+  }
+
+  /// `analyze(A)` followed by `factorize(A)`.
+  bool compute(const SpMat& A) { return analyze(A) && factorize(A); }
+
+  /// Solves A X = B for an n-by-r right-hand side (r >= 1). Returns an empty matrix
+  /// (and sets info() to InvalidInput) if there is no valid factorisation.
+  Eigen::MatrixXd solve(const Eigen::MatrixXd& B) const
+  {
+    Eigen::MatrixXd X;
+    solve(B, X);
+    return X;
+  }
+
+  /// Same as above, writing the solution into `X` (resized as needed).
+  bool solve(const Eigen::MatrixXd& B, Eigen::MatrixXd& X) const
+  {
+    if(!m_factorized || B.rows() != m_n) {
+      m_info = Eigen::InvalidInput;
+      X.resize(0, 0);
+      return false;
+    }
+#ifdef CGAL_POINT_SET_EMD_3_USE_CHOLMOD
+    cholmod_dense b;
+    std::memset(&b, 0, sizeof(b));
+    b.nrow = static_cast<size_t>(B.rows());
+    b.ncol = static_cast<size_t>(B.cols());
+    b.nzmax = b.nrow * b.ncol;
+    b.d = b.nrow;
+    b.x = const_cast<double*>(B.data());
+    b.xtype = CHOLMOD_REAL;
+    b.dtype = CHOLMOD_DOUBLE;
+    const int ok = cholmod_solve2(CHOLMOD_A, m_factor, &b, nullptr, &m_X, nullptr,
+                                  &m_Y, &m_E, m_common.get());
+    if(!ok || m_X == nullptr) {
+      m_info = Eigen::NumericalIssue;
+      X.resize(0, 0);
+      return false;
+    }
+    X.resize(B.rows(), B.cols());
+    std::memcpy(X.data(), m_X->x, sizeof(double) * static_cast<size_t>(B.size()));
+#else
+    X = m_ldlt->solve(B);
+#endif
+    return true;
+  }
+
+  /// Solves A x = b for one vector.
+  Eigen::VectorXd solve_vector(const Eigen::VectorXd& b) const
+  {
+    Eigen::MatrixXd X;
+    solve(Eigen::MatrixXd(b), X);
+    if(X.cols() != 1) return Eigen::VectorXd();
+    return X.col(0);
+  }
+
+  Eigen::ComputationInfo info() const { return m_info; }
+  bool analyzed() const { return m_analyzed; }
+  bool factorized() const { return m_factorized; }
+  Eigen::Index rows() const { return m_n; }
+
+  /// Number of entries of the Cholesky factor (after `analyze()`), -1 if unknown.
+  double factor_nonzeros() const
+  {
+#ifdef CGAL_POINT_SET_EMD_3_USE_CHOLMOD
+    return m_analyzed ? m_common->lnz : -1.;
+#else
+    return -1.;
+#endif
+  }
+
+  /// Floating point operations of one numeric factorisation, -1 if unknown.
+  double factor_flops() const
+  {
+#ifdef CGAL_POINT_SET_EMD_3_USE_CHOLMOD
+    return m_analyzed ? m_common->fl : -1.;
+#else
+    return -1.;
+#endif
+  }
+
+private:
+#ifdef CGAL_POINT_SET_EMD_3_USE_CHOLMOD
+  // A non-owning cholmod view of an Eigen column-major matrix; stype = 1: CHOLMOD
+  // reads the upper triangle only, so a matrix storing both triangles is fine.
+  static cholmod_sparse make_view(const SpMat& A)
+  {
+    cholmod_sparse v;
+    std::memset(&v, 0, sizeof(v));
+    v.nrow = static_cast<size_t>(A.rows());
+    v.ncol = static_cast<size_t>(A.cols());
+    v.nzmax = static_cast<size_t>(A.nonZeros());
+    v.p = const_cast<int*>(A.outerIndexPtr());
+    v.i = const_cast<int*>(A.innerIndexPtr());
+    v.x = const_cast<double*>(A.valuePtr());
+    v.stype = 1;
+    v.itype = CHOLMOD_INT;
+    v.xtype = CHOLMOD_REAL;
+    v.dtype = CHOLMOD_DOUBLE;
+    v.sorted = 1;
+    v.packed = 1;
+    if(!A.isCompressed()) {
+      v.nz = const_cast<int*>(A.innerNonZeroPtr());
+      v.packed = 0;
+    }
+    return v;
+  }
+
+  void free_factor()
+  {
+    if(m_common == nullptr) return;
+    if(m_factor != nullptr) cholmod_free_factor(&m_factor, m_common.get());
+    if(m_X != nullptr) cholmod_free_dense(&m_X, m_common.get());
+    if(m_Y != nullptr) cholmod_free_dense(&m_Y, m_common.get());
+    if(m_E != nullptr) cholmod_free_dense(&m_E, m_common.get());
+    m_factor = nullptr; m_X = m_Y = m_E = nullptr;
+  }
+#endif
+
+  void release()
+  {
+#ifdef CGAL_POINT_SET_EMD_3_USE_CHOLMOD
+    if(m_common != nullptr) {
+      free_factor();
+      cholmod_finish(m_common.get());
+      m_common.reset();
+    }
+#else
+    m_ldlt.reset();
+#endif
+    m_analyzed = m_factorized = false;
+  }
+
+  void swap(Sparse_cholesky& o) noexcept
+  {
+    std::swap(m_ordering, o.m_ordering);
+    std::swap(m_n, o.m_n);
+    std::swap(m_analyzed, o.m_analyzed);
+    std::swap(m_factorized, o.m_factorized);
+    std::swap(m_info, o.m_info);
+#ifdef CGAL_POINT_SET_EMD_3_USE_CHOLMOD
+    std::swap(m_common, o.m_common);
+    std::swap(m_factor, o.m_factor);
+    std::swap(m_X, o.m_X);
+    std::swap(m_Y, o.m_Y);
+    std::swap(m_E, o.m_E);
+#else
+    std::swap(m_ldlt, o.m_ldlt);
+#endif
+  }
+
+  Cholesky_ordering m_ordering = Cholesky_ordering::Automatic;
+  Eigen::Index m_n = 0;
+  bool m_analyzed = false;
+  bool m_factorized = false;
+  mutable Eigen::ComputationInfo m_info = Eigen::InvalidInput;
+#ifdef CGAL_POINT_SET_EMD_3_USE_CHOLMOD
+  // cholmod_common holds statistics and workspace that the solve updates: mutable.
+  mutable std::unique_ptr<cholmod_common> m_common;
+  cholmod_factor* m_factor = nullptr;
+  mutable cholmod_dense* m_X = nullptr;
+  mutable cholmod_dense* m_Y = nullptr;
+  mutable cholmod_dense* m_E = nullptr;
+#else
+  std::unique_ptr<Eigen::SimplicialLDLT<SpMat, Eigen::Upper, Eigen::AMDOrdering<int>>> m_ldlt;
+#endif
+};
+
+/// Result of `preconditioned_conjugate_gradient()`.
+struct PCG_report
+{
+  int iterations = 0;
+  double relative_residual = 0.; ///< ||b - A x|| / ||b|| at exit (recursive residual)
+  bool converged = false;
+};
+
+/// Preconditioned conjugate gradient for A x = b, A symmetric positive definite.
+///
+/// `apply_A(const Eigen::VectorXd& v, Eigen::VectorXd& out)` computes out = A v;
+/// `apply_P(const Eigen::VectorXd& r, Eigen::VectorXd& out)` computes out = P^{-1} r for
+/// a symmetric positive definite preconditioner P.  `x` holds the initial guess on
+/// input (resized to zero if its size differs from b) and the solution on output.
+/// Stops when ||r|| <= tolerance * ||b|| or after `max_iterations`.
+template <class ApplyA, class ApplyP>
+PCG_report preconditioned_conjugate_gradient(ApplyA&& apply_A, ApplyP&& apply_P,
+                                             const Eigen::VectorXd& b, Eigen::VectorXd& x,
+                                             double tolerance, int max_iterations)
+{
+  PCG_report rep;
+  const Eigen::Index n = b.size();
+  if(x.size() != n) x = Eigen::VectorXd::Zero(n);
+  const double bnorm = b.norm();
+  if(bnorm == 0.) {
+    x.setZero();
+    rep.converged = true;
+    return rep;
+  }
+  Eigen::VectorXd r(n), z(n), p(n), q(n);
+  apply_A(x, q);
+  r = b - q;
+  double rnorm = r.norm();
+  if(rnorm <= tolerance * bnorm) {
+    rep.relative_residual = rnorm / bnorm;
+    rep.converged = true;
+    return rep;
+  }
+  apply_P(r, z);
+  p = z;
+  double rz = r.dot(z);
+  for(int it = 0; it < max_iterations; ++it) {
+    apply_A(p, q);
+    const double pq = p.dot(q);
+    if(!(pq > 0.)) break; // loss of positive definiteness: give up
+    const double alpha = rz / pq;
+    x.noalias() += alpha * p;
+    r.noalias() -= alpha * q;
+    rep.iterations = it + 1;
+    rnorm = r.norm();
+    if(rnorm <= tolerance * bnorm) { rep.converged = true; break; }
+    apply_P(r, z);
+    const double rz_new = r.dot(z);
+    p = z + (rz_new / rz) * p;
+    rz = rz_new;
+  }
+  rep.relative_residual = rnorm / bnorm;
+  return rep;
+}
+
+/// \endcond
+
+} // namespace internal
+} // namespace Point_set_EMD_3
+} // namespace CGAL
+
+#endif // CGAL_POINT_SET_EMD_3_INTERNAL_SPARSE_CHOLESKY_H
