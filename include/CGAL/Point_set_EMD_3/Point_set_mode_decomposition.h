@@ -1,0 +1,317 @@
+// SPDX-License-Identifier: GPL-3.0-or-later
+//
+// The decomposition of the Laplacian signal of a point set into intrinsic mode
+// functions (Sections 3-4 of the paper), kept for queries, re-synthesis (Eq. 23)
+// and reconstruction of point positions (Eq. 11-12).
+
+#ifndef CGAL_POINT_SET_EMD_3_POINT_SET_MODE_DECOMPOSITION_H
+#define CGAL_POINT_SET_EMD_3_POINT_SET_MODE_DECOMPOSITION_H
+
+#include <CGAL/Point_set_EMD_3/exceptions.h>
+#include <CGAL/Point_set_EMD_3/parameters.h>
+#include <CGAL/Point_set_EMD_3/internal/concurrency.h>
+#include <CGAL/Point_set_EMD_3/internal/decomposition.h>
+#include <CGAL/Point_set_EMD_3/internal/envelope_solver.h>
+#include <CGAL/Point_set_EMD_3/internal/normals.h>
+#include <CGAL/Point_set_EMD_3/internal/operators.h>
+#include <CGAL/compute_laplacian_signal.h>
+
+#include <CGAL/Named_function_parameters.h>
+#include <CGAL/boost/graph/named_params_helper.h>
+#include <CGAL/tags.h>
+
+#include <Eigen/Core>
+#include <Eigen/Sparse>
+
+#include <functional>
+#include <memory>
+#include <sstream>
+#include <vector>
+
+namespace CGAL {
+namespace Point_set_EMD_3 {
+
+/**
+   \ingroup PkgPointSetEMD3Ref
+
+   The empirical mode decomposition of the Laplacian signal f (Eq. 2) of a point
+   set into d intrinsic mode functions h_1 ... h_d and a residue r_d, with
+   f = Σ h_i + r_d to round-off (Eq. 5).
+
+   `compute()` runs, on a copy of the points:
+   - the structure measure D (Eq. 13-16, `CGAL::compute_structure_measure()`),
+   - the isotropic Laplacian L (Eq. 4, 8, `CGAL::point_set_laplacian_matrix()`) and
+     the signal f = n · L P (Eq. 2-3, `CGAL::compute_laplacian_signal()`),
+   - Algorithm 1 (`Decomposition_algorithm::MESH_FREE_EMD`): envelopes by hard-anchor
+     biharmonic interpolation with L (Eq. 9), mean envelope (u + l) / 2, sifting until
+     SD (Eq. 10) falls below `sd_threshold`; or Algorithm 2
+     (`Decomposition_algorithm::FEATURE_PRESERVING_EMD`, the default): envelopes with the
+     feature-aware Laplacian (Eq. 17) and the weighted form of Eq. 18-19, mean envelope by
+     the shock filter (Eq. 20-22), no sifting.
+
+   Extrema are taken over the k-neighbourhood with ties broken by index, so a plateau
+   never makes a point both a maximum and a minimum. Decomposition stops early, with
+   fewer than d IMFs, when a level has fewer than `min_extrema` extrema or no maximum or
+   no minimum.
+
+   Eq. 18 as printed, ||L f||² + μ² Σ_{p_j ∈ N(p_i)} |g(p_i) - f(p_j)|² with the hard
+   anchors of Eq. 19, mixes g and f. We implement the weighted least-squares envelope
+   ||L g||² + (μ s)² Σ_{i ∈ Λ} Σ_{j ∈ N(i), j ∉ Λ} (g_j - f_i)² subject to g_i = f_i on
+   the anchors Λ: each anchor's value is also pulled, with weight μ, onto its
+   k-neighbours (it "extends" the extremum, as Zang et al. 2015 do), and the scale
+   s = mean |L_ii| makes μ independent of the unit of length.
+
+   `reconstruct()` solves Eq. 11-12 for new positions from an edited signal f',
+   min ||L P' - diag(f') N||² + (τ s)² ||P' - P||², with the same L and normals N as the
+   signal, as a displacement P' = P + U from the points (exact under translation). The
+   factorisation of LᵀL + (τ s)² I is made once, at the first call, and reused by
+   every later call: trying new coefficients φ (Eq. 23) costs one pair of triangular
+   solves.
+
+   \tparam ConcurrencyTag `CGAL::Sequential_tag` or `CGAL::Parallel_tag`.
+*/
+template <typename ConcurrencyTag = CGAL::Sequential_tag>
+class Point_set_mode_decomposition
+{
+  CGAL_POINT_SET_EMD_3_CHECK_CONCURRENCY_TAG(ConcurrencyTag);
+
+public:
+  typedef Eigen::Vector3d Vector;
+
+  Point_set_mode_decomposition() = default;
+
+  /**
+     Decomposes the signal of `points` (which are not modified).
+
+     \param points a model of `ConstRange`.
+     \param k the number of nearest neighbours (at least 2).
+     \param np named parameters: `point_map`, `normal_map` (oriented normals; estimated
+     by jet fitting and oriented by a minimum spanning tree when absent), `callback`,
+     `geom_traits`, and the package parameters `number_of_imfs` (default 3),
+     `decomposition_algorithm` (default `FEATURE_PRESERVING_EMD`), `mean_envelope`
+     (default `SHOCK_FILTER` for Algorithm 2, `AVERAGE` for Algorithm 1),
+     `sd_threshold` (default 0.2), `max_sifting_iterations` (default 10),
+     `min_extrema` (default 4), `mu` (default 0.1), `gamma` (default 6),
+     `sign_smoothing_iterations` (default 10: passes of neighbourhood averaging of f
+     before sign(n·δ) is taken in Eq. 20), `tau` (default 0.1, relative to the mean
+     |L_ii|; the paper's 0.01 refers to its own, unnormalised L: with ours, 0.01 lets
+     the points drift by about 2 h at low frequency on a noisy cube, 0.1 by 0.6 h), `alpha` and `theta`
+     (defaults as in `CGAL::point_set_laplacian_matrix()` and
+     `CGAL::compute_structure_measure()`), `solver_tolerance` (default 1e-8: relative
+     residual of the iterative envelope solves).
+
+     \return `true` on completion, `false` if the callback cancelled.
+     \throw Invalid_input as the foundation functions, and for out-of-range parameters.
+  */
+  template <typename PointRange,
+            typename NamedParameters = CGAL::parameters::Default_named_parameters>
+  bool compute(const PointRange& points, unsigned int k,
+               const NamedParameters& np = CGAL::parameters::default_values())
+  {
+    namespace EMD = Point_set_EMD_3;
+    using CGAL::parameters::choose_parameter;
+    using CGAL::parameters::get_parameter;
+    typedef Point_set_processing_3_np_helper<PointRange, NamedParameters> NP_helper;
+
+    internal::Decomposition_settings s = read_settings(np);
+    const double alpha = choose_parameter(get_parameter(np, EMD::internal_np::alpha), 0.0);
+    const double theta = choose_parameter(get_parameter(np, EMD::internal_np::theta), 0.0);
+    const double tau = choose_parameter(get_parameter(np, EMD::internal_np::tau), 0.1);
+    if (!CGAL::parameters::is_default_parameter<NamedParameters, EMD::internal_np::alpha_t>::value)
+      internal::check_positive_parameter(alpha, "alpha");
+    if (!CGAL::parameters::is_default_parameter<NamedParameters, EMD::internal_np::theta_t>::value)
+      internal::check_positive_parameter(theta, "theta");
+    internal::check_positive_parameter(tau, "tau");
+    const std::function<bool(double)> callback =
+      choose_parameter(get_parameter(np, CGAL::internal_np::callback), std::function<bool(double)>());
+
+    internal::Local_points cloud = internal::read_points(points, NP_helper::get_const_point_map(points, np));
+    internal::check_point_set(cloud, k);
+    std::vector<Vector> normals = internal::signal_normals<ConcurrencyTag>(points, cloud, k, np);
+
+    internal::Progress progress(callback);
+    auto geometry = std::make_shared<internal::Local_geometry>();
+    if (!internal::build_local_geometry<ConcurrencyTag>(std::move(cloud), k, *geometry, progress, 0.0, 0.15))
+      return false;
+    std::vector<double> D;
+    progress.enter_stage(0.15, 0.2);
+    if (!internal::structure_measure<ConcurrencyTag>(*geometry, theta, D, progress))
+      return false;
+    internal::Row_matrix L;
+    if (!internal::laplacian<ConcurrencyTag>(*geometry, alpha, {}, L, progress, 0.2, 0.3))
+      return false;
+    std::vector<double> f = internal::laplacian_signal(*geometry, L, normals);
+
+    const bool feature_aware = s.algorithm == Decomposition_algorithm::FEATURE_PRESERVING_EMD;
+    Eigen::SparseMatrix<double> L_envelope;
+    if (feature_aware) {
+      internal::Row_matrix LD;
+      if (!internal::laplacian<ConcurrencyTag>(*geometry, alpha, D, LD, progress, 0.3, 0.4))
+        return false;
+      L_envelope = LD;
+    } else {
+      L_envelope = L;
+    }
+    const std::vector<double> sign =
+      s.mean == Mean_envelope::SHOCK_FILTER
+        ? internal::smoothed_sign(geometry->neighborhood, f, s.sign_smoothing_iterations)
+        : std::vector<double>();
+    const double scale = mean_abs_diagonal(L);
+    internal::Decomposition_result result;
+    if (!internal::decompose_signal(geometry->neighborhood, L_envelope, f, D, sign, s, scale,
+                                    result, progress, 0.4, 1.0))
+      return false;
+
+    // Commit: only now does the object change.
+    m_geometry = geometry;
+    m_L = L;
+    m_normals = std::move(normals);
+    m_signal = std::move(f);
+    m_structure_measure = std::move(D);
+    m_result = std::move(result);
+    m_tau = tau * scale;
+    m_reconstruction.reset();
+    return true;
+  }
+
+  /// Number of IMFs d actually extracted (at most `number_of_imfs`).
+  std::size_t number_of_imfs() const { return m_result.imfs.size(); }
+  /// Number of points.
+  std::size_t size() const { return m_signal.size(); }
+  /// IMF h_{i+1}, i in [0, number_of_imfs()), one value per point in input order.
+  std::vector<double> imf(std::size_t i) const { return to_std(m_result.imfs.at(i)); }
+  /// The residue r_d.
+  std::vector<double> residue() const { return to_std(m_result.residue); }
+  /// The decomposed signal f (Eq. 2).
+  const std::vector<double>& signal() const { return m_signal; }
+  /// The structure measure D (Eq. 16, in [0, 1]).
+  const std::vector<double>& structure_measure() const { return m_structure_measure; }
+  /// The unit normals used for the signal and the reconstruction.
+  const std::vector<Vector>& normals() const { return m_normals; }
+  /// Sifting iterations per IMF (1 for Algorithm 2).
+  const std::vector<std::size_t>& sifting_iterations() const { return m_result.sifting_iterations; }
+  /// The mean nearest-neighbour distance h of the points.
+  double spacing() const { return m_geometry ? m_geometry->spacing : 0.0; }
+  /// The k nearest neighbours of point i.
+  std::vector<std::size_t> neighbors(std::size_t i) const
+  {
+    const auto& nb = m_geometry->neighborhood;
+    return std::vector<std::size_t>(nb.neighbors(i), nb.neighbors(i) + nb.k);
+  }
+
+  /// f' = Σ φ_i h_i + r_d (Eq. 23). Missing coefficients count as 1.
+  std::vector<double> synthesize(const std::vector<double>& phi) const
+  {
+    check_computed();
+    for (double x : phi)
+      if (!std::isfinite(x))
+        throw Invalid_input("a scaling coefficient is not finite");
+    Eigen::VectorXd g = m_result.residue;
+    for (std::size_t i = 0; i < m_result.imfs.size(); ++i)
+      g += (i < phi.size() ? phi[i] : 1.0) * m_result.imfs[i];
+    return to_std(g);
+  }
+
+  /// New positions (in input order, absolute coordinates) reconstructed from the
+  /// edited signal `f_prime` (Eq. 11-12). Throws `Invalid_input` if `f_prime` has a
+  /// non-finite value or the wrong size.
+  std::vector<Vector> reconstruct(const std::vector<double>& f_prime)
+  {
+    check_computed();
+    if (f_prime.size() != size())
+      throw Invalid_input("the edited signal has a different number of values than points");
+    for (double x : f_prime)
+      if (!std::isfinite(x))
+        throw Invalid_input("the edited signal has a non-finite value");
+    const auto& cloud = m_geometry->cloud;
+    const std::size_t n = size();
+    if (!m_reconstruction) {
+      m_reconstruction = std::make_unique<internal::Reconstruction_solver>(
+        Eigen::SparseMatrix<double>(m_L), m_tau);
+      if (m_reconstruction->info() != Eigen::Success) {
+        m_reconstruction.reset();
+        throw Numerical_failure("the factorisation of the reconstruction system (Eq. 12) failed");
+      }
+      m_delta = internal::laplacian_coordinates(cloud, m_L);
+    }
+    // L P' = diag(f') N with P' = P + U:  L U = diag(f') N - δ,  δ = L P.
+    Eigen::MatrixXd rhs(Eigen::Index(n), 3);
+    for (std::size_t i = 0; i < n; ++i)
+      rhs.row(Eigen::Index(i)) = (f_prime[i] * m_normals[i] - m_delta[i]).transpose();
+    const Eigen::MatrixXd U = m_reconstruction->solve(rhs);
+    if (!U.allFinite())
+      throw Numerical_failure("the reconstruction (Eq. 12) produced non-finite positions");
+    std::vector<Vector> out(n);
+    for (std::size_t i = 0; i < n; ++i)
+      out[i] = cloud.origin + (cloud.local[i] + U.row(Eigen::Index(i)).transpose());
+    return out;
+  }
+
+private:
+  template <typename NamedParameters>
+  static internal::Decomposition_settings read_settings(const NamedParameters& np)
+  {
+    namespace EMD = Point_set_EMD_3;
+    using CGAL::parameters::choose_parameter;
+    using CGAL::parameters::get_parameter;
+    internal::Decomposition_settings s;
+    s.algorithm = choose_parameter(get_parameter(np, EMD::internal_np::decomposition_algorithm),
+                                   Decomposition_algorithm::FEATURE_PRESERVING_EMD);
+    const bool fp = s.algorithm == Decomposition_algorithm::FEATURE_PRESERVING_EMD;
+    s.mean = choose_parameter(get_parameter(np, EMD::internal_np::mean_envelope),
+                              fp ? Mean_envelope::SHOCK_FILTER : Mean_envelope::AVERAGE);
+    s.number_of_imfs = std::size_t(choose_parameter(get_parameter(np, EMD::internal_np::number_of_imfs), 3));
+    s.sd_threshold = choose_parameter(get_parameter(np, EMD::internal_np::sd_threshold), 0.2);
+    s.max_sifting_iterations =
+      std::size_t(choose_parameter(get_parameter(np, EMD::internal_np::max_sifting_iterations), 10));
+    s.min_extrema = std::size_t(choose_parameter(get_parameter(np, EMD::internal_np::min_extrema), 4));
+    s.mu = choose_parameter(get_parameter(np, EMD::internal_np::mu), 0.1);
+    s.gamma = choose_parameter(get_parameter(np, EMD::internal_np::gamma), 6.0);
+    s.sign_smoothing_iterations =
+      std::size_t(choose_parameter(get_parameter(np, EMD::internal_np::sign_smoothing_iterations), 10));
+    s.solver_tolerance = choose_parameter(get_parameter(np, EMD::internal_np::solver_tolerance), 1e-8);
+    if (s.number_of_imfs < 1)
+      throw Invalid_input("number_of_imfs must be at least 1");
+    if (!(s.sd_threshold > 0 && std::isfinite(s.sd_threshold)))
+      throw Invalid_input("sd_threshold must be finite and positive");
+    if (!(s.mu >= 0 && std::isfinite(s.mu)))
+      throw Invalid_input("mu must be finite and non-negative");
+    internal::check_positive_parameter(s.gamma, "gamma");
+    internal::check_positive_parameter(s.solver_tolerance, "solver_tolerance");
+    return s;
+  }
+
+  static double mean_abs_diagonal(const internal::Row_matrix& L)
+  {
+    double sum = 0;
+    for (Eigen::Index i = 0; i < L.rows(); ++i)
+      sum += std::abs(L.coeff(i, i));
+    return sum / double(L.rows());
+  }
+
+  static std::vector<double> to_std(const Eigen::VectorXd& v)
+  {
+    return std::vector<double>(v.data(), v.data() + v.size());
+  }
+
+  void check_computed() const
+  {
+    if (!m_geometry)
+      throw Invalid_input("the decomposition has not been computed");
+  }
+
+  std::shared_ptr<internal::Local_geometry> m_geometry;
+  internal::Row_matrix m_L;
+  std::vector<Vector> m_normals;
+  std::vector<double> m_signal;
+  std::vector<double> m_structure_measure;
+  internal::Decomposition_result m_result;
+  double m_tau = 0;
+  std::unique_ptr<internal::Reconstruction_solver> m_reconstruction;
+  std::vector<Vector> m_delta;
+};
+
+} // namespace Point_set_EMD_3
+} // namespace CGAL
+
+#endif // CGAL_POINT_SET_EMD_3_POINT_SET_MODE_DECOMPOSITION_H

@@ -1,0 +1,212 @@
+// SPDX-License-Identifier: GPL-3.0-or-later
+//
+// Empirical mode decomposition of a signal on a point set: extrema over the
+// k-neighbourhood, envelopes (Eq. 9 and 18-19), mean envelopes (average or the
+// shock filter of Eq. 20-22), Algorithm 1 (sifting, Eq. 10) and Algorithm 2.
+
+#ifndef CGAL_POINT_SET_EMD_3_INTERNAL_DECOMPOSITION_H
+#define CGAL_POINT_SET_EMD_3_INTERNAL_DECOMPOSITION_H
+
+#include <CGAL/Point_set_EMD_3/exceptions.h>
+#include <CGAL/Point_set_EMD_3/parameters.h>
+#include <CGAL/Point_set_EMD_3/internal/concurrency.h>
+#include <CGAL/Point_set_EMD_3/internal/envelope_solver.h>
+#include <CGAL/Point_set_EMD_3/internal/point_cloud.h>
+
+#include <Eigen/Core>
+#include <Eigen/Sparse>
+
+#include <algorithm>
+#include <cmath>
+#include <vector>
+
+namespace CGAL {
+namespace Point_set_EMD_3 {
+namespace internal {
+
+/// Settings of a decomposition, all scale-free (see `Point_set_mode_decomposition`).
+struct Decomposition_settings
+{
+  Decomposition_algorithm algorithm = Decomposition_algorithm::FEATURE_PRESERVING_EMD;
+  Mean_envelope mean = Mean_envelope::SHOCK_FILTER;
+  std::size_t number_of_imfs = 3;
+  double sd_threshold = 0.2;
+  std::size_t max_sifting_iterations = 10;
+  std::size_t min_extrema = 4;
+  double mu = 0.1;
+  double gamma = 6.0;
+  std::size_t sign_smoothing_iterations = 10;
+  double solver_tolerance = 1e-8;
+};
+
+/// Local maxima and minima of `s` over the k-neighbourhood (Section 3.2).
+/// Ties are broken by index: values are compared as the pairs (s_i, -i), a strict
+/// total order, so a plateau yields one maximum and one minimum per neighbourhood
+/// instead of making all its points both.
+inline void find_extrema(const Neighborhood& nb, const Eigen::VectorXd& s,
+                         std::vector<std::size_t>& maxima, std::vector<std::size_t>& minima)
+{
+  maxima.clear();
+  minima.clear();
+  const std::size_t n = nb.size();
+  for (std::size_t i = 0; i < n; ++i) {
+    bool is_max = true, is_min = true;
+    const std::size_t* nbr = nb.neighbors(i);
+    for (std::size_t a = 0; a < nb.k && (is_max || is_min); ++a) {
+      const std::size_t j = nbr[a];
+      const bool greater = s[Eigen::Index(i)] > s[Eigen::Index(j)] ||
+                           (s[Eigen::Index(i)] == s[Eigen::Index(j)] && i < j);
+      if (greater)
+        is_min = false;
+      else
+        is_max = false;
+    }
+    if (is_max)
+      maxima.push_back(i);
+    if (is_min)
+      minima.push_back(i);
+  }
+}
+
+/// Γ of Eq. 21.
+inline double shock_gamma(double x, double gamma)
+{
+  return 0.5 * (1.0 + std::tanh(gamma * (x - 0.5)));
+}
+
+/// Mean envelope by the shock filter (Eq. 20). `sign` is sign(n·δ) taken on an
+/// over-smoothed signal, `D` the structure measure in [0, 1] (used as computed:
+/// rescaling it to its 99th percentile made the mean envelope follow u or l on
+/// noisy faces, where D is small but not 0, and biased the residue).
+///
+/// Orientation: with outward normals our signal is negative on convex features
+/// (f = -(κ1 + κ2)), where the signal has a downward spike that only the lower
+/// envelope follows. Keeping a feature in the mean envelope (and so in the
+/// residue) therefore needs m -> l where sign < 0 and m -> u where sign > 0. Eq. 22
+/// states the opposite assignment for the paper's sign, i.e. the paper's sign(n·δ)
+/// is opposite to ours; we implement the feature-preserving assignment,
+///   m = Γ((1 + sign·D)/2) u + (1 - Γ((1 + sign·D)/2)) l,
+/// which is Eq. 20 with the paper's sign(n·δ) = -sign(f).
+inline Eigen::VectorXd shock_filter_mean(const Eigen::VectorXd& upper, const Eigen::VectorXd& lower,
+                                         const std::vector<double>& sign,
+                                         const std::vector<double>& D, double gamma)
+{
+  Eigen::VectorXd m(upper.size());
+  for (Eigen::Index i = 0; i < upper.size(); ++i) {
+    const double w = shock_gamma(0.5 * (1.0 + sign[std::size_t(i)] * D[std::size_t(i)]), gamma);
+    m[i] = w * upper[i] + (1.0 - w) * lower[i];
+  }
+  return m;
+}
+
+/// sign(f) on an over-smoothed copy of f (Section 4.2.2): `iterations` passes of
+/// neighbourhood averaging. sign = 0 where the smoothed value is exactly 0 (then
+/// Eq. 20 gives the plain average, as Eq. 22 says).
+inline std::vector<double> smoothed_sign(const Neighborhood& nb, const std::vector<double>& f,
+                                         std::size_t iterations)
+{
+  std::vector<double> s = f, next(f.size());
+  for (std::size_t it = 0; it < iterations; ++it) {
+    for (std::size_t i = 0; i < s.size(); ++i) {
+      double sum = s[i];
+      const std::size_t* nbr = nb.neighbors(i);
+      for (std::size_t a = 0; a < nb.k; ++a)
+        sum += s[nbr[a]];
+      next[i] = sum / double(nb.k + 1);
+    }
+    s.swap(next);
+  }
+  for (double& x : s)
+    x = (x > 0) ? 1.0 : (x < 0 ? -1.0 : 0.0);
+  return s;
+}
+
+/// SD of Eq. 10 between consecutive sifting iterates, as the ratio of sums
+/// Σ|s_{i-1} - s_i|² / Σ|s_{i-1}|²: the per-point ratio printed in Eq. 10 is
+/// unbounded wherever s_{i-1} crosses zero, which on a point set always happens.
+inline double sifting_sd(const Eigen::VectorXd& previous, const Eigen::VectorXd& current)
+{
+  const double den = previous.squaredNorm();
+  if (!(den > 0))
+    return 0.0;
+  return (previous - current).squaredNorm() / den;
+}
+
+/// The result of a decomposition: f = Σ imfs + residue (Eq. 5).
+struct Decomposition_result
+{
+  std::vector<Eigen::VectorXd> imfs;
+  Eigen::VectorXd residue;
+  std::vector<std::size_t> sifting_iterations;
+};
+
+/// Runs Algorithm 1 or 2. `L_envelope` is the Laplacian of the envelopes (the
+/// isotropic one for Algorithm 1, the feature-aware one of Eq. 17 for Algorithm 2).
+/// `mu_scale` turns the scale-free μ into the weight of Eq. 18 (the mean |L_ii|).
+/// Returns false if cancelled.
+inline bool decompose_signal(const Neighborhood& nb, const Eigen::SparseMatrix<double>& L_envelope,
+                             const std::vector<double>& f, const std::vector<double>& D,
+                             const std::vector<double>& sign, const Decomposition_settings& settings,
+                             double mu_scale, Decomposition_result& result, Progress& progress,
+                             double from, double to)
+{
+  Envelope_solver_options options;
+  options.tolerance = settings.solver_tolerance;
+  Envelope_solver solver(L_envelope, nb.index, options);
+  const bool feature_aware = settings.algorithm == Decomposition_algorithm::FEATURE_PRESERVING_EMD;
+  const double m = feature_aware ? settings.mu * mu_scale : 0.0;
+  const bool shock = settings.mean == Mean_envelope::SHOCK_FILTER;
+
+  const Eigen::Index n = Eigen::Index(f.size());
+  Eigen::VectorXd r = Eigen::Map<const Eigen::VectorXd>(f.data(), n);
+  result.imfs.clear();
+  result.sifting_iterations.clear();
+  std::vector<std::size_t> maxima, minima;
+  const std::size_t max_sift = feature_aware ? 1 : std::max<std::size_t>(1, settings.max_sifting_iterations);
+
+  for (std::size_t level = 0; level < settings.number_of_imfs; ++level) {
+    Eigen::VectorXd s = r;
+    std::size_t iterations = 0;
+    bool stop = false;
+    Eigen::VectorXd upper_guess, lower_guess;
+    for (std::size_t it = 0; it < max_sift; ++it) {
+      find_extrema(nb, s, maxima, minima);
+      if (maxima.size() + minima.size() < settings.min_extrema || maxima.empty() || minima.empty()) {
+        stop = (it == 0); // too few extrema: no further IMF can be extracted
+        break;
+      }
+      const Eigen::VectorXd upper = solver.interpolate(maxima, s, m,                  // Eq. 9 / 18-19
+                                                       upper_guess.size() ? &upper_guess : nullptr);
+      const Eigen::VectorXd lower = solver.interpolate(minima, s, m,
+                                                       lower_guess.size() ? &lower_guess : nullptr);
+      if (!upper.allFinite() || !lower.allFinite())
+        throw Numerical_failure("an envelope solve did not converge");
+      upper_guess = upper;
+      lower_guess = lower;
+      const Eigen::VectorXd mean = shock ? shock_filter_mean(upper, lower, sign, D, settings.gamma)
+                                         : Eigen::VectorXd(0.5 * (upper + lower));
+      const Eigen::VectorXd next = s - mean;                                           // Alg. 1, step 7
+      ++iterations;
+      const double sd = sifting_sd(s, next);                                           // Eq. 10
+      s = next;
+      if (feature_aware || sd < settings.sd_threshold)
+        break;
+    }
+    if (stop)
+      break;
+    result.imfs.push_back(s);                          // h_k (Alg. 1 step 9, Alg. 2 step 6)
+    result.sifting_iterations.push_back(iterations);
+    r -= s;                                            // r_k = r_{k-1} - h_k
+    progress.enter_stage(from, to);
+    if (!progress.report(double(level + 1) / double(settings.number_of_imfs)))
+      return false;
+  }
+  result.residue = r;
+  return true;
+}
+
+} // namespace internal
+} // namespace Point_set_EMD_3
+} // namespace CGAL
+
+#endif // CGAL_POINT_SET_EMD_3_INTERNAL_DECOMPOSITION_H
