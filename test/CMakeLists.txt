@@ -20,6 +20,7 @@ point_set_emd_3_add_test(test_operators)
 point_set_emd_3_add_test(test_robustness)
 # --- decomposition and applications (issue 3)
 point_set_emd_3_add_test(test_decomposition)
+point_set_emd_3_add_test(test_applications)
 # --- install / find_package consumer test
 add_test(NAME install_consumer
   COMMAND ${CMAKE_COMMAND} -DBUILD_DIR=${CMAKE_BINARY_DIR} -DSOURCE_DIR=${PROJECT_SOURCE_DIR}

@@ -1,0 +1,109 @@
+// SPDX-License-Identifier: GPL-3.0-or-later
+//
+// Feature points of a point set from the extrema of its intrinsic mode functions
+// (Section 5.2).
+
+#ifndef CGAL_EMD_DETECT_FEATURE_POINTS_H
+#define CGAL_EMD_DETECT_FEATURE_POINTS_H
+
+#include <CGAL/Point_set_EMD_3/Point_set_mode_decomposition.h>
+
+#include <CGAL/Named_function_parameters.h>
+
+#include <cmath>
+#include <vector>
+
+namespace CGAL {
+namespace Point_set_EMD_3 {
+namespace internal {
+
+/// For every point, in how many IMFs it is a local maximum or minimum over its k
+/// nearest neighbours (ties broken by index, as in the decomposition).
+template <typename Decomposition>
+std::vector<std::size_t> extremum_counts(const Decomposition& decomposition)
+{
+  const std::size_t n = decomposition.size();
+  std::vector<std::size_t> count(n, 0);
+  std::vector<std::vector<std::size_t> > neighbors(n);
+  for (std::size_t i = 0; i < n; ++i)
+    neighbors[i] = decomposition.neighbors(i);
+  for (std::size_t level = 0; level < decomposition.number_of_imfs(); ++level) {
+    const std::vector<double> h = decomposition.imf(level);
+    for (std::size_t i = 0; i < n; ++i) {
+      bool is_max = true, is_min = true;
+      for (std::size_t j : neighbors[i]) {
+        const bool greater = h[i] > h[j] || (h[i] == h[j] && i < j);
+        (greater ? is_min : is_max) = false;
+      }
+      if (is_max || is_min)
+        ++count[i];
+    }
+  }
+  return count;
+}
+
+} // namespace internal
+} // namespace Point_set_EMD_3
+
+/**
+   \ingroup PkgPointSetEMD3Ref
+
+   Detects feature points (Section 5.2): the signal is decomposed into d IMFs
+   (`number_of_imfs`, default 10) and a point is a feature point when it is a local
+   extremum (maximum or minimum over its k nearest neighbours) of at least t of them
+   (`feature_threshold`, default 4). The paper uses t = 8 of 10; with the IMFs of
+   Algorithm 2 (no sifting), extrema shift by a neighbour or two from one level to
+   the next, and on a cube with noise of 0.1 h no point is an extremum of more than 7
+   of 10 IMFs, while the 37 points that are extrema of 4 or more all lie within 2 h
+   of an edge (the 1025 points with a count of 1 are mostly noise). If the decomposition stops early with d' < d
+   IMFs (too few extrema left), the threshold becomes ceil(t d' / d).
+
+   The indices (positions in `points`, from 0) of the feature points are written to
+   `output` in increasing order.
+
+   \tparam ConcurrencyTag `CGAL::Sequential_tag` or `CGAL::Parallel_tag`.
+   \tparam PointRange a model of `ConstRange`.
+   \tparam OutputIterator an output iterator accepting `std::size_t`.
+
+   \param points the input points; they are not modified.
+   \param k the number of nearest neighbours (at least 2).
+   \param output receives the indices of the feature points.
+   \param np named parameters: `number_of_imfs`, `feature_threshold`, and those of
+          `Point_set_EMD_3::Point_set_mode_decomposition::compute()`.
+
+   \return `true` on completion, `false` if the callback cancelled (then nothing was
+           written to `output`).
+   \throw Point_set_EMD_3::Invalid_input as the decomposition, and for t = 0 or t > d.
+*/
+template <typename ConcurrencyTag, typename PointRange, typename OutputIterator,
+          typename NamedParameters = parameters::Default_named_parameters>
+bool emd_detect_feature_points(const PointRange& points, unsigned int k, OutputIterator output,
+                               const NamedParameters& np = parameters::default_values())
+{
+  CGAL_POINT_SET_EMD_3_CHECK_CONCURRENCY_TAG(ConcurrencyTag);
+  namespace EMD = Point_set_EMD_3;
+  using CGAL::parameters::choose_parameter;
+  using CGAL::parameters::get_parameter;
+  const std::size_t d =
+    std::size_t(choose_parameter(get_parameter(np, EMD::internal_np::number_of_imfs), 10));
+  const std::size_t t =
+    std::size_t(choose_parameter(get_parameter(np, EMD::internal_np::feature_threshold), 4));
+  if (t == 0 || t > d)
+    throw EMD::Invalid_input("feature_threshold must be in [1, number_of_imfs]");
+
+  EMD::Point_set_mode_decomposition<ConcurrencyTag> decomposition;
+  if (!decomposition.compute(points, k, EMD::parameters::number_of_imfs(d, np)))
+    return false;
+  const std::size_t extracted = decomposition.number_of_imfs();
+  const std::size_t threshold =
+    std::max<std::size_t>(1, std::size_t(std::ceil(double(t) * double(extracted) / double(d))));
+  const std::vector<std::size_t> count = EMD::internal::extremum_counts(decomposition);
+  for (std::size_t i = 0; i < count.size(); ++i)
+    if (count[i] >= threshold)
+      *output++ = i;
+  return true;
+}
+
+} // namespace CGAL
+
+#endif // CGAL_EMD_DETECT_FEATURE_POINTS_H

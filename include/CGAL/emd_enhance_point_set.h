@@ -1,0 +1,84 @@
+// SPDX-License-Identifier: GPL-3.0-or-later
+//
+// Multi-scale detail enhancement and smoothing of a point set by scaling its
+// intrinsic mode functions (Section 5.1, Eq. 23).
+
+#ifndef CGAL_EMD_ENHANCE_POINT_SET_H
+#define CGAL_EMD_ENHANCE_POINT_SET_H
+
+#include <CGAL/Point_set_EMD_3/Point_set_mode_decomposition.h>
+#include <CGAL/Point_set_EMD_3/internal/write_points.h>
+
+#include <CGAL/Named_function_parameters.h>
+#include <CGAL/boost/graph/named_params_helper.h>
+
+#include <vector>
+
+namespace CGAL {
+
+/**
+   \ingroup PkgPointSetEMD3Ref
+
+   Enhances or smooths the details of `points` scale by scale: the signal is
+   decomposed into d IMFs (`Point_set_EMD_3::Point_set_mode_decomposition`), the
+   edited signal f' = Σ φ_i h_i + r_d of Eq. 23 is formed with the coefficients of
+   the `scaling_coefficients` named parameter (φ_i > 1 enhances IMF i, 0 <= φ_i < 1
+   smooths it; h_1 holds the finest details), and the points are reconstructed from
+   f' (Eq. 11-12). Only the positions change.
+
+   To try several sets of coefficients on one cloud, keep a
+   `Point_set_EMD_3::Point_set_mode_decomposition` and call its `synthesize()` and
+   `reconstruct()`: the decomposition and the factorisation are then made only once.
+
+   \tparam ConcurrencyTag `CGAL::Sequential_tag` or `CGAL::Parallel_tag`.
+   \tparam PointRange a model of `Range`.
+
+   \param points the points, relocated in place.
+   \param k the number of nearest neighbours (at least 2).
+   \param np named parameters: `scaling_coefficients` (required, a
+          `std::vector<double>` of φ_1 ... φ_d, finite), `number_of_imfs` (default:
+          the number of coefficients; coefficients missing for extracted IMFs count as
+          1), and those of `Point_set_EMD_3::Point_set_mode_decomposition::compute()`
+          (`point_map`, writable here, `normal_map`, `callback`,
+          `decomposition_algorithm`, ...).
+
+   \return `true` on completion, `false` if the callback cancelled; then the points are
+           unchanged.
+   \throw Point_set_EMD_3::Invalid_input before anything is written (also for an empty
+          or non-finite set of coefficients).
+*/
+template <typename ConcurrencyTag, typename PointRange, typename NamedParameters>
+bool emd_enhance_point_set(PointRange& points, unsigned int k, const NamedParameters& np)
+{
+  CGAL_POINT_SET_EMD_3_CHECK_CONCURRENCY_TAG(ConcurrencyTag);
+  namespace EMD = Point_set_EMD_3;
+  typedef Point_set_processing_3_np_helper<PointRange, NamedParameters> NP_helper;
+  static_assert(!CGAL::parameters::is_default_parameter<NamedParameters,
+                                                        EMD::internal_np::scaling_coefficients_t>::value,
+                "emd_enhance_point_set(): the named parameter scaling_coefficients "
+                "(CGAL::Point_set_EMD_3::parameters::scaling_coefficients(std::vector<double>)) "
+                "is required");
+  const std::vector<double> phi =
+    CGAL::parameters::get_parameter(np, EMD::internal_np::scaling_coefficients);
+  if (phi.empty())
+    throw EMD::Invalid_input("scaling_coefficients is empty");
+  for (double x : phi)
+    if (!std::isfinite(x))
+      throw EMD::Invalid_input("a scaling coefficient is not finite");
+  const auto point_map = NP_helper::get_point_map(points, np);
+
+  EMD::Point_set_mode_decomposition<ConcurrencyTag> decomposition;
+  const bool done =
+    CGAL::parameters::is_default_parameter<NamedParameters, EMD::internal_np::number_of_imfs_t>::value
+      ? decomposition.compute(points, k, EMD::parameters::number_of_imfs(phi.size(), np))
+      : decomposition.compute(points, k, np);
+  if (!done)
+    return false;
+  EMD::internal::write_positions(points, point_map,
+                                 decomposition.reconstruct(decomposition.synthesize(phi)));
+  return true;
+}
+
+} // namespace CGAL
+
+#endif // CGAL_EMD_ENHANCE_POINT_SET_H
