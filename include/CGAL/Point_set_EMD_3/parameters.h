@@ -69,6 +69,9 @@ CGAL_EMD_TAG(solver_tolerance)
 #undef CGAL_EMD_TAG
 } // namespace internal_np
 
+/// \ingroup PkgPointSetEMD3Ref
+/// The package's named parameters. Each `NAME(value)` starts a chain that CGAL's
+/// parameters can continue; `NAME(value, base)` adds to any chain `base`.
 namespace parameters {
 
 #define CGAL_EMD_PARAMETER(NAME)                                                      \
