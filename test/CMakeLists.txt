@@ -18,6 +18,14 @@ point_set_emd_3_add_test(test_shapes_selftest)
 # --- foundation (issue 2)
 point_set_emd_3_add_test(test_operators)
 point_set_emd_3_add_test(test_robustness)
+# Parallel_tag without TBB stops at the package's static_assert with a clear message.
+add_test(NAME parallel_tag_without_tbb_is_rejected
+  COMMAND ${CMAKE_CXX_COMPILER} -std=c++17 -fsyntax-only -UCGAL_LINKED_WITH_TBB
+          -I${PROJECT_SOURCE_DIR}/include -I${EIGEN3_INCLUDE_DIR}
+          ${CMAKE_CURRENT_SOURCE_DIR}/parallel_without_tbb.cpp)
+set_tests_properties(parallel_tag_without_tbb_is_rejected PROPERTIES
+  PASS_REGULAR_EXPRESSION "Point_set_EMD_3: CGAL::Parallel_tag needs TBB")
+
 # --- decomposition and applications (issue 3)
 point_set_emd_3_add_test(test_decomposition)
 point_set_emd_3_add_test(test_applications)
