@@ -7,6 +7,7 @@
 
 #include <CGAL/Point_set_EMD_3/exceptions.h>
 #include <CGAL/Point_set_EMD_3/parameters.h>
+#include <CGAL/Point_set_EMD_3/internal/named_parameters.h>
 #include <CGAL/Point_set_EMD_3/internal/normals.h>
 #include <CGAL/Point_set_EMD_3/internal/operators.h>
 
@@ -106,8 +107,6 @@ bool compute_laplacian_signal(const PointRange& points, unsigned int k,
 {
   CGAL_POINT_SET_EMD_3_CHECK_CONCURRENCY_TAG(ConcurrencyTag);
   namespace EMD = Point_set_EMD_3;
-  using parameters::choose_parameter;
-  using parameters::get_parameter;
   typedef Point_set_processing_3_np_helper<PointRange, NamedParameters> NP_helper;
 
   static_assert(!parameters::is_default_parameter<NamedParameters,
@@ -116,19 +115,15 @@ bool compute_laplacian_signal(const PointRange& points, unsigned int k,
                 "(CGAL::Point_set_EMD_3::parameters::signal_map(map)) is required");
 
   const auto point_map = NP_helper::get_const_point_map(points, np);
-  auto f_map = get_parameter(np, EMD::internal_np::signal_map);
-  const double alpha = choose_parameter(get_parameter(np, EMD::internal_np::alpha), 0.0);
-  const std::function<bool(double)> callback =
-    choose_parameter(get_parameter(np, internal_np::callback), std::function<bool(double)>());
-  if (!parameters::is_default_parameter<NamedParameters, EMD::internal_np::alpha_t>::value)
-    EMD::internal::check_positive_parameter(alpha, "alpha");
+  auto f_map = parameters::get_parameter(np, EMD::internal_np::signal_map);
+  const double alpha = EMD::internal::optional_positive_parameter(np, EMD::internal_np::alpha, "alpha");
 
   EMD::internal::Local_points cloud = EMD::internal::read_points(points, point_map);
   EMD::internal::check_point_set(cloud, k);
   const std::vector<EMD::internal::Vec3> normals =
     EMD::internal::signal_normals<ConcurrencyTag>(points, cloud, k, np);
 
-  EMD::internal::Progress progress(callback);
+  EMD::internal::Progress progress(EMD::internal::callback_parameter(np));
   EMD::internal::Local_geometry geometry;
   EMD::internal::Row_matrix L;
   if (!EMD::internal::build_local_geometry<ConcurrencyTag>(std::move(cloud), k, geometry,

@@ -7,6 +7,7 @@
 
 #include <CGAL/Point_set_EMD_3/exceptions.h>
 #include <CGAL/Point_set_EMD_3/parameters.h>
+#include <CGAL/Point_set_EMD_3/internal/named_parameters.h>
 #include <CGAL/Point_set_EMD_3/internal/operators.h>
 
 #include <CGAL/Named_function_parameters.h>
@@ -91,8 +92,6 @@ bool compute_structure_measure(const PointRange& points, unsigned int k,
 {
   CGAL_POINT_SET_EMD_3_CHECK_CONCURRENCY_TAG(ConcurrencyTag);
   namespace EMD = Point_set_EMD_3;
-  using parameters::choose_parameter;
-  using parameters::get_parameter;
   typedef Point_set_processing_3_np_helper<PointRange, NamedParameters> NP_helper;
 
   static_assert(!parameters::is_default_parameter<NamedParameters,
@@ -101,14 +100,10 @@ bool compute_structure_measure(const PointRange& points, unsigned int k,
                 "(CGAL::Point_set_EMD_3::parameters::structure_measure_map(map)) is required");
 
   const auto point_map = NP_helper::get_const_point_map(points, np);
-  auto d_map = get_parameter(np, EMD::internal_np::structure_measure_map);
-  const double theta = choose_parameter(get_parameter(np, EMD::internal_np::theta), 0.0);
-  const std::function<bool(double)> callback =
-    choose_parameter(get_parameter(np, internal_np::callback), std::function<bool(double)>());
-  if (!parameters::is_default_parameter<NamedParameters, EMD::internal_np::theta_t>::value)
-    EMD::internal::check_positive_parameter(theta, "theta");
+  auto d_map = parameters::get_parameter(np, EMD::internal_np::structure_measure_map);
+  const double theta = EMD::internal::optional_positive_parameter(np, EMD::internal_np::theta, "theta");
 
-  EMD::internal::Progress progress(callback);
+  EMD::internal::Progress progress(EMD::internal::callback_parameter(np));
   EMD::internal::Local_geometry geometry;
   if (!EMD::internal::build_local_geometry<ConcurrencyTag>(
         EMD::internal::read_points(points, point_map), k, geometry, progress, 0.0, 0.8))

@@ -8,6 +8,7 @@
 
 #include <CGAL/Point_set_EMD_3/exceptions.h>
 #include <CGAL/Point_set_EMD_3/parameters.h>
+#include <CGAL/Point_set_EMD_3/internal/named_parameters.h>
 #include <CGAL/Point_set_EMD_3/internal/operators.h>
 
 #include <CGAL/Named_function_parameters.h>
@@ -119,25 +120,19 @@ point_set_laplacian_matrix(const PointRange& points, unsigned int k,
 {
   CGAL_POINT_SET_EMD_3_CHECK_CONCURRENCY_TAG(ConcurrencyTag);
   namespace EMD = Point_set_EMD_3;
-  using parameters::choose_parameter;
-  using parameters::get_parameter;
   typedef Point_set_processing_3_np_helper<PointRange, NamedParameters> NP_helper;
 
   const auto point_map = NP_helper::get_const_point_map(points, np);
-  const double alpha = choose_parameter(get_parameter(np, EMD::internal_np::alpha), 0.0);
-  const std::function<bool(double)> callback =
-    choose_parameter(get_parameter(np, internal_np::callback), std::function<bool(double)>());
-  if (!parameters::is_default_parameter<NamedParameters, EMD::internal_np::alpha_t>::value)
-    EMD::internal::check_positive_parameter(alpha, "alpha");
+  const double alpha = EMD::internal::optional_positive_parameter(np, EMD::internal_np::alpha, "alpha");
 
   EMD::internal::Local_points cloud = EMD::internal::read_points(points, point_map);
   std::vector<double> D;
   if constexpr (!parameters::is_default_parameter<NamedParameters,
                                                   EMD::internal_np::structure_measure_map_t>::value)
     D = EMD::internal::read_structure_measure(
-      points, get_parameter(np, EMD::internal_np::structure_measure_map));
+      points, parameters::get_parameter(np, EMD::internal_np::structure_measure_map));
 
-  EMD::internal::Progress progress(callback);
+  EMD::internal::Progress progress(EMD::internal::callback_parameter(np));
   EMD::internal::Local_geometry geometry;
   EMD::internal::Row_matrix L;
   if (!EMD::internal::build_local_geometry<ConcurrencyTag>(std::move(cloud), k, geometry,

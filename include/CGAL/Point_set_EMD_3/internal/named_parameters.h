@@ -1,0 +1,45 @@
+// SPDX-License-Identifier: GPL-3.0-or-later
+//
+// Reading the named parameters shared by the package's functions.
+
+#ifndef CGAL_POINT_SET_EMD_3_INTERNAL_NAMED_PARAMETERS_H
+#define CGAL_POINT_SET_EMD_3_INTERNAL_NAMED_PARAMETERS_H
+
+#include <CGAL/Point_set_EMD_3/internal/point_cloud.h>
+
+#include <CGAL/Named_function_parameters.h>
+
+#include <functional>
+
+namespace CGAL {
+namespace Point_set_EMD_3 {
+namespace internal {
+
+/// A positive scalar parameter whose default derives from the data: 0 when the
+/// caller did not give it, otherwise its value, checked (throws `Invalid_input`).
+template <typename TagType, typename NamedParameters>
+double optional_positive_parameter(const NamedParameters& np, TagType tag, const char* name)
+{
+  if constexpr (CGAL::parameters::is_default_parameter<NamedParameters, TagType>::value) {
+    (void)np; (void)tag; (void)name;
+    return 0.0;
+  } else {
+    const double value = double(CGAL::parameters::get_parameter(np, tag));
+    check_positive_parameter(value, name);
+    return value;
+  }
+}
+
+/// CGAL's `callback` named parameter, or an empty function.
+template <typename NamedParameters>
+std::function<bool(double)> callback_parameter(const NamedParameters& np)
+{
+  return CGAL::parameters::choose_parameter(
+    CGAL::parameters::get_parameter(np, CGAL::internal_np::callback), std::function<bool(double)>());
+}
+
+} // namespace internal
+} // namespace Point_set_EMD_3
+} // namespace CGAL
+
+#endif // CGAL_POINT_SET_EMD_3_INTERNAL_NAMED_PARAMETERS_H
