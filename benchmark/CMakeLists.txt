@@ -6,3 +6,7 @@ target_link_libraries(solver_study PRIVATE CGAL::Point_set_EMD_3)
 if(POINT_SET_EMD_3_SOLVER_STUDY_NATIVE)
   target_compile_options(solver_study PRIVATE -march=native)
 endif()
+
+# Table 1 of the paper and the scaling study (owner: issue 4, see benchmark/README.md).
+add_executable(table1 table1.cpp)
+target_link_libraries(table1 PRIVATE CGAL::Point_set_EMD_3)
