@@ -11,6 +11,13 @@
 
 #include <CGAL/Named_function_parameters.h>
 #include <CGAL/boost/graph/named_params_helper.h>
+#include <CGAL/property_map.h>
+
+#include <Eigen/Core>
+
+#include <functional>
+#include <type_traits>
+#include <vector>
 
 namespace CGAL {
 
@@ -21,11 +28,29 @@ namespace CGAL {
    decomposed (`Point_set_EMD_3::Point_set_mode_decomposition`, by default with the
    feature-preserving Algorithm 2 and `number_of_imfs` = 3) and the points are
    reconstructed from the residue alone (Eq. 11-12 with f' = r_d, i.e. φ = 0 in
-   Eq. 23), as the paper does for denoising (Section 5.3). The paper uses one IMF
-   for its 5 %-noise models (Fig. 13-14); at noise of half the spacing three levels
-   remove more of it (measured on a noisy cube: RMS distance 0.39 h with 3 levels,
-   0.56 h with 1). Like
+   Eq. 23), as the paper does for denoising (Section 5.3). Like
    `CGAL::jet_smooth_point_set()`, only the positions change.
+
+   Defaults that depart from the paper's, for denoising (measured on noisy cubes and
+   capped cylinders, Gaussian noise σ = 0.5 h and 1 h, k = 15, against
+   `CGAL::jet_smooth_point_set()`; see the issue note):
+   - `tau` (Eq. 11) = 0.5 instead of the decomposition's 0.1 (both relative to the
+     mean |L_ii|). The residue of an EMD of a noisy signal is not the low-pass part
+     of the signal: the mean envelopes leak noise into low frequencies. Eq. 11 maps
+     a signal error at the eigenvalue λ of L to a displacement λ / (λ² + (τ s)²),
+     which peaks at λ = τ s with gain 1 / (2 τ s); with τ = 0.1 the leaked
+     low-frequency residue error moved the points more than the noise did (noisy
+     cube, σ = 0.5 h: RMS 0.42 h, against 0.25 h for jet smoothing).
+   - the whole denoising (normals, D, L, decomposition, reconstruction) is run three
+     times, each pass on the output of the previous one, as many point-set filters
+     are iterated: the larger τ removes less noise per pass. No single-pass τ
+     served both noise levels (cube, one pass: τ = 0.3 gave 0.20 h at σ = 0.5 h but
+     0.64 h at σ = 1 h; τ = 0.1 gave 0.42 h and 1.15 h); three passes of τ = 0.5
+     give 0.17 h and 0.39 h (jet: 0.25 h and 0.58 h).
+   - `gamma` (Eq. 21) = 3 instead of 6: with noise of the order of the spacing the
+     lower envelope followed at a convex edge (Eq. 22) lies on the noise minima, so a
+     sharper shock pushes edge points outwards by a fraction of σ.
+   The user's `normal_map`, if given, provides the normals of every pass.
 
    \tparam ConcurrencyTag `CGAL::Sequential_tag` or `CGAL::Parallel_tag`.
    \tparam PointRange a model of `Range`; its value type is the key type of the maps.
@@ -35,8 +60,8 @@ namespace CGAL {
    \param np named parameters: those of
           `Point_set_EMD_3::Point_set_mode_decomposition::compute()`
           (`point_map`, which must be writable here, `normal_map`, `callback`,
-          `number_of_imfs` = 3 by default, `decomposition_algorithm`, `mu`, `gamma`,
-          `tau`, `alpha`, `theta`, ...).
+          `number_of_imfs` = 3 by default, `decomposition_algorithm`, `mu`,
+          `gamma` = 3 by default, `tau` = 0.5 by default, `alpha`, `theta`, ...).
 
    \return `true` on completion, `false` if the callback cancelled; then the points are
            unchanged.
@@ -50,19 +75,78 @@ bool emd_smooth_point_set(PointRange& points, unsigned int k,
 {
   CGAL_POINT_SET_EMD_3_CHECK_CONCURRENCY_TAG(ConcurrencyTag);
   namespace EMD = Point_set_EMD_3;
+  using CGAL::parameters::choose_parameter;
+  using CGAL::parameters::get_parameter;
+  using CGAL::parameters::is_default_parameter;
   typedef Point_set_processing_3_np_helper<PointRange, NamedParameters> NP_helper;
-  const auto point_map = NP_helper::get_point_map(points, np);
+  typedef typename NP_helper::Point_map Point_map;
+  typedef typename boost::property_traits<Point_map>::value_type Point;
+  const Point_map point_map = NP_helper::get_point_map(points, np);
+  const std::size_t passes = 3;
 
-  EMD::Point_set_mode_decomposition<ConcurrencyTag> decomposition;
-  const bool defaults_to_one_imf =
-    CGAL::parameters::is_default_parameter<NamedParameters, EMD::internal_np::number_of_imfs_t>::value;
-  const bool done = defaults_to_one_imf
-    ? decomposition.compute(points, k, EMD::parameters::number_of_imfs(3, np))
-    : decomposition.compute(points, k, np);
+  // Every pass works on a copy; the user's points are written once, at the end.
+  std::vector<Point> current;
+  current.reserve(points.size());
+  for (const auto& item : points)
+    current.push_back(get(point_map, item));
+  std::vector<std::size_t> indices(current.size());
+  for (std::size_t i = 0; i < indices.size(); ++i)
+    indices[i] = i;
+
+  const std::function<bool(double)> callback =
+    choose_parameter(get_parameter(np, CGAL::internal_np::callback), std::function<bool(double)>());
+  const unsigned int imfs = choose_parameter(get_parameter(np, EMD::internal_np::number_of_imfs), 3u);
+  const double tau = choose_parameter(get_parameter(np, EMD::internal_np::tau), 0.5);
+  const double gamma = choose_parameter(get_parameter(np, EMD::internal_np::gamma), 3.0);
+
+  // The copy's point map, a callback scaled to the pass and the defaults above are
+  // put in front of the user's chain, so that they are found first; every other
+  // parameter is the user's.
+  auto copy_map = CGAL::make_property_map(current);
+  const CGAL::Named_function_parameters<decltype(copy_map), CGAL::internal_np::point_t, NamedParameters>
+    with_copy(copy_map, np);
+
+  auto run_passes = [&](const auto& base_np) {
+    for (std::size_t pass = 0; pass < passes; ++pass) {
+      std::function<bool(double)> pass_callback;
+      if (callback)
+        pass_callback = [&callback, pass, passes](double x) {
+          return callback((double(pass) + x) / double(passes));
+        };
+      EMD::Point_set_mode_decomposition<ConcurrencyTag> decomposition;
+      const bool done = decomposition.compute(indices, k,
+        EMD::parameters::number_of_imfs(imfs, EMD::parameters::tau(tau,
+          EMD::parameters::gamma(gamma, base_np.callback(pass_callback)))));
+      if (!done)
+        return false;
+      const std::vector<Eigen::Vector3d> p = decomposition.reconstruct(decomposition.residue());
+      for (std::size_t i = 0; i < p.size(); ++i) {
+        if (!p[i].allFinite())
+          throw EMD::Numerical_failure("a reconstructed position is not finite");
+        current[i] = Point(p[i].x(), p[i].y(), p[i].z());
+      }
+    }
+    return true;
+  };
+
+  bool done = false;
+  if constexpr (!is_default_parameter<NamedParameters, CGAL::internal_np::normal_t>::value) {
+    // The user's normals, read once, keyed like the copy.
+    const auto user_normals = get_parameter(np, CGAL::internal_np::normal_map);
+    typedef typename boost::property_traits<std::remove_cv_t<std::remove_reference_t<decltype(user_normals)>>>::value_type Normal;
+    std::vector<Normal> normals;
+    normals.reserve(current.size());
+    for (const auto& item : points)
+      normals.push_back(get(user_normals, item));
+    done = run_passes(with_copy.normal_map(CGAL::make_property_map(normals)));
+  } else {
+    done = run_passes(with_copy);
+  }
   if (!done)
     return false;
-  const std::vector<double> residue = decomposition.residue();
-  EMD::internal::write_positions(points, point_map, decomposition.reconstruct(residue));
+  std::size_t i = 0;
+  for (auto& item : points)
+    put(point_map, item, current[i++]);
   return true;
 }
 

@@ -47,7 +47,9 @@ namespace Point_set_EMD_3 {
      SD (Eq. 10) falls below `sd_threshold`; or Algorithm 2
      (`Decomposition_algorithm::FEATURE_PRESERVING_EMD`, the default): envelopes with the
      feature-aware Laplacian (Eq. 17) and the weighted form of Eq. 18-19, mean envelope by
-     the shock filter (Eq. 20-22), no sifting.
+     the shock filter (Eq. 20-22), no sifting. The shock filter uses D averaged over
+     the neighbourhood and with its noise floor removed (see
+     `internal::shock_structure_measure()`; a departure from Eq. 20).
 
    Extrema are taken over the k-neighbourhood with ties broken by index, so a plateau
    never makes a point both a maximum and a minimum. Decomposition stops early, with
@@ -158,7 +160,11 @@ public:
         : std::vector<double>();
     const double scale = mean_abs_diagonal(L);
     internal::Decomposition_result result;
-    if (!internal::decompose_signal(geometry->neighborhood, L_envelope, f, D, sign, s, scale,
+    const std::vector<double> D_shock =
+      s.mean == Mean_envelope::SHOCK_FILTER
+        ? internal::shock_structure_measure(geometry->neighborhood, D)
+        : std::vector<double>();
+    if (!internal::decompose_signal(geometry->neighborhood, L_envelope, f, D_shock, sign, s, scale,
                                     result, progress, 0.4, 1.0))
       return false;
 

@@ -75,9 +75,10 @@ inline double shock_gamma(double x, double gamma)
 }
 
 /// Mean envelope by the shock filter (Eq. 20). `sign` is sign(n·δ) taken on an
-/// over-smoothed signal, `D` the structure measure in [0, 1] (used as computed:
-/// rescaling it to its 99th percentile made the mean envelope follow u or l on
-/// noisy faces, where D is small but not 0, and biased the residue).
+/// over-smoothed signal, `D` the structure measure in [0, 1] as prepared by
+/// `shock_structure_measure()` (rescaling D to its 99th percentile instead made the
+/// mean envelope follow u or l on noisy faces, where D is small but not 0, and
+/// biased the residue).
 ///
 /// Orientation: with outward normals our signal is negative on convex features
 /// (f = -(κ1 + κ2)), where the signal has a downward spike that only the lower
@@ -97,6 +98,46 @@ inline Eigen::VectorXd shock_filter_mean(const Eigen::VectorXd& upper, const Eig
     m[i] = w * upper[i] + (1.0 - w) * lower[i];
   }
   return m;
+}
+
+/// The structure measure as it enters the shock filter (Eq. 20) - a departure
+/// from Eq. 20, which uses D of Eq. 16 directly. On noisy input D has a noise
+/// floor on smooth regions (measured on a cube with Gaussian noise, k = 15: median
+/// 0.011 on the faces at σ = 0.5 h, 0.09 at σ = 1 h, against 0.12 / 0.21 on the
+/// edges), and every face point with D > 0 then biases the mean envelope towards
+/// u or l according to a sign that is itself noise there: the residue gains
+/// low-frequency bumps, which the reconstruction (Eq. 11) turns into
+/// displacements. We therefore (1) average D over the k-neighbourhood
+/// `smoothing_passes` times (as the sign of Eq. 20 is taken on over-smoothed
+/// data), then (2) subtract `floor_factor` times the median of the averaged D (the
+/// typical value on the smooth part of the surface), rescale to [0, 1] and clamp
+/// at 0: D' = max(0, D̄ - c·med D̄) / (1 - c·med D̄). Everything is relative, so
+/// the result is independent of the unit of length. Measured (emd_smooth_point_set
+/// defaults, noisy cube, band of 2 h around the edges, RMS / h): σ = 1 h 0.503
+/// with D', 0.516 with D; σ = 0.5 h 0.258 with D', 0.252 with D.
+inline std::vector<double> shock_structure_measure(const Neighborhood& nb, const std::vector<double>& D,
+                                                   std::size_t smoothing_passes = 2,
+                                                   double floor_factor = 1.5)
+{
+  std::vector<double> s = D, next(D.size());
+  for (std::size_t it = 0; it < smoothing_passes; ++it) {
+    for (std::size_t i = 0; i < s.size(); ++i) {
+      double sum = s[i];
+      const std::size_t* nbr = nb.neighbors(i);
+      for (std::size_t a = 0; a < nb.k; ++a)
+        sum += s[nbr[a]];
+      next[i] = sum / double(nb.k + 1);
+    }
+    s.swap(next);
+  }
+  if (s.empty())
+    return s;
+  std::vector<double> sorted = s;
+  std::nth_element(sorted.begin(), sorted.begin() + std::ptrdiff_t(sorted.size() / 2), sorted.end());
+  const double floor = std::min(0.9, floor_factor * sorted[sorted.size() / 2]);
+  for (double& x : s)
+    x = std::clamp((x - floor) / (1.0 - floor), 0.0, 1.0);
+  return s;
 }
 
 /// sign(f) on an over-smoothed copy of f (Section 4.2.2): `iterations` passes of
