@@ -1,15 +1,14 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
 //
 // The decomposition (Algorithms 1 and 2), re-synthesis (Eq. 23), reconstruction
-// (Eq. 11-12) and emd_smooth_point_set, against exact identities, ground truth
-// and CGAL::jet_smooth_point_set.
+// (Eq. 11-12) and emd_smooth_point_set, against exact identities and ground truth
+// (the denoising quality against CGAL::jet_smooth_point_set is in test_denoising).
 
 #include "EMD_test_util.h"
 
 #include <CGAL/Point_set_EMD_3/Point_set_mode_decomposition.h>
 #include <CGAL/compute_laplacian_signal.h>
 #include <CGAL/emd_smooth_point_set.h>
-#include <CGAL/jet_smooth_point_set.h>
 
 using namespace EMD_test;
 namespace EMD = CGAL::Point_set_EMD_3;
@@ -110,30 +109,6 @@ static void test_enhancement_energy()
   check(c2 > 1.5 * c1 && c1 > 0, "φ1 = 2 increases h_1 (ratio to φ1 = 1)", c2 / c1);
 }
 
-static void test_smoothing_against_jet()
-{
-  std::cout << "emd_smooth_point_set on a noisy cube (σ = 0.5 h), against jet smoothing" << std::endl;
-  const double side = 2.0, h = cube_grid_spacing(side, 0.05);
-  const std::vector<Point_with_normal> clean = sample_cube(side, 0.05);
-  std::vector<Point_with_normal> noisy = clean;
-  add_gaussian_noise(noisy, 0.5 * h, 13);
-  auto surface = [&](const Point& p) { return distance_to_cube(p, side); };
-  auto edges = [&](const Point& p) { return distance_to_cube_edges(p, side); };
-  Indexed_cloud jet(noisy), emd(noisy);
-  CGAL::jet_smooth_point_set<CGAL::Sequential_tag>(jet.indices, k,
-    CGAL::parameters::point_map(jet.point_map()));
-  CGAL::emd_smooth_point_set<CGAL::Sequential_tag>(emd.indices, k,
-    CGAL::parameters::point_map(emd.point_map()));
-  const Rms_report rn = rms_distance_report(clean, noisy, surface, edges, 2 * h);
-  const Rms_report rj = rms_distance_report(clean, jet.points, surface, edges, 2 * h);
-  const Rms_report re = rms_distance_report(clean, emd.points, surface, edges, 2 * h);
-  std::cout << "    RMS / h   noisy: all " << rn.all / h << " band " << rn.band / h
-            << " | jet: all " << rj.all / h << " band " << rj.band / h
-            << " | emd: all " << re.all / h << " band " << re.band / h << std::endl;
-  check(re.all < 0.9 * rn.all, "emd_smooth_point_set reduces the RMS distance to the cube",
-        re.all / rn.all);
-}
-
 static void test_cancel_and_bad_input()
 {
   std::cout << "Cancellation and bad input leave the points unchanged" << std::endl;
@@ -169,7 +144,6 @@ int main()
 {
   test_exactness_and_reconstruction();
   test_enhancement_energy();
-  test_smoothing_against_jet();
   test_cancel_and_bad_input();
   return finish("test_decomposition");
 }

@@ -41,8 +41,9 @@ namespace CGAL {
      which peaks at λ = τ s with gain 1 / (2 τ s); with τ = 0.1 the leaked
      low-frequency residue error moved the points more than the noise did (noisy
      cube, σ = 0.5 h: RMS 0.42 h, against 0.25 h for jet smoothing).
-   - the whole denoising (normals, D, L, decomposition, reconstruction) is run three
-     times, each pass on the output of the previous one, as many point-set filters
+   - the whole denoising (normals, D, L, decomposition, reconstruction) is run
+     `number_of_passes` (default 3) times, each pass on the output of the previous
+     one, as many point-set filters
      are iterated: the larger τ removes less noise per pass. No single-pass τ
      served both noise levels (cube, one pass: τ = 0.3 gave 0.20 h at σ = 0.5 h but
      0.64 h at σ = 1 h; τ = 0.1 gave 0.42 h and 1.15 h); three passes of τ = 0.5
@@ -61,7 +62,8 @@ namespace CGAL {
           `Point_set_EMD_3::Point_set_mode_decomposition::compute()`
           (`point_map`, which must be writable here, `normal_map`, `callback`,
           `number_of_imfs` = 3 by default, `decomposition_algorithm`, `mu`,
-          `gamma` = 3 by default, `tau` = 0.5 by default, `alpha`, `theta`, ...).
+          `gamma` = 3 by default, `tau` = 0.5 by default, `alpha`, `theta`, ...) and
+          `number_of_passes` (default 3, at least 1).
 
    \return `true` on completion, `false` if the callback cancelled; then the points are
            unchanged.
@@ -82,7 +84,10 @@ bool emd_smooth_point_set(PointRange& points, unsigned int k,
   typedef typename NP_helper::Point_map Point_map;
   typedef typename boost::property_traits<Point_map>::value_type Point;
   const Point_map point_map = NP_helper::get_point_map(points, np);
-  const std::size_t passes = 3;
+  const std::size_t passes =
+    std::size_t(choose_parameter(get_parameter(np, EMD::internal_np::number_of_passes), 3));
+  if (passes < 1)
+    throw EMD::Invalid_input("number_of_passes must be at least 1");
 
   // Every pass works on a copy; the user's points are written once, at the end.
   std::vector<Point> current;

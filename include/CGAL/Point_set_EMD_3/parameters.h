@@ -66,6 +66,7 @@ CGAL_EMD_TAG(sign_smoothing_iterations)
 CGAL_EMD_TAG(scaling_coefficients)
 CGAL_EMD_TAG(feature_threshold)
 CGAL_EMD_TAG(solver_tolerance)
+CGAL_EMD_TAG(number_of_passes)
 #undef CGAL_EMD_TAG
 } // namespace internal_np
 
@@ -112,6 +113,7 @@ CGAL_EMD_PARAMETER(sign_smoothing_iterations) ///< over-smoothing for sign(n·δ
 CGAL_EMD_PARAMETER(scaling_coefficients)      ///< φ_i of Eq. 23
 CGAL_EMD_PARAMETER(feature_threshold)         ///< t of Section 5.2
 CGAL_EMD_PARAMETER(solver_tolerance)          ///< tolerance of the iterative envelope solves
+CGAL_EMD_PARAMETER(number_of_passes)          ///< passes of `emd_smooth_point_set()`
 /// @}
 #undef CGAL_EMD_PARAMETER
 
