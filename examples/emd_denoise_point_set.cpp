@@ -5,15 +5,17 @@
 //   emd_denoise_point_set [input.{xyz,ply,off}] [output.ply] [k]
 //
 // Without an input file, a built-in noisy cube (sharp edges and corners, Gaussian
-// noise of half the spacing) is used. The output PLY holds the denoised points
-// and, per point, the scalar properties signal, imf_1 ... imf_d, residue and
-// structure_measure (CloudCompare and MeshLab show them as scalar fields).
+// noise of half the spacing) is used. The points are denoised with
+// CGAL::emd_smooth_point_set (its defaults). The output PLY holds the denoised
+// points and, per point, the scalar properties of the decomposition of the INPUT:
+// signal, imf_1 ... imf_3, residue and structure_measure (CloudCompare and MeshLab
+// show them as scalar fields).
 
 #include <CGAL/Exact_predicates_inexact_constructions_kernel.h>
 #include <CGAL/Point_set_3.h>
 #include <CGAL/Point_set_3/IO.h>
 #include <CGAL/Point_set_EMD_3/Point_set_mode_decomposition.h>
-#include <CGAL/Point_set_EMD_3/internal/write_points.h>
+#include <CGAL/emd_smooth_point_set.h>
 
 #include <chrono>
 #include <cstdlib>
@@ -77,11 +79,10 @@ int main(int argc, char** argv)
 
   EMD::Point_set_mode_decomposition<Concurrency_tag> decomposition;
   try {
+    // The decomposition of the input, for inspection.
     decomposition.compute(points, k,
-      EMD::parameters::number_of_imfs(3, CGAL::parameters::point_map(points.point_map())
-                                           .callback(progress)));
+      EMD::parameters::number_of_imfs(3, CGAL::parameters::point_map(points.point_map())));
     const std::vector<double> residue = decomposition.residue();
-    const auto denoised = decomposition.reconstruct(residue);          // Eq. 11-12, f' = r_d
 
     // Per-point scalar properties, then the new positions.
     auto add = [&](const std::string& name, const std::vector<double>& values) {
@@ -95,7 +96,11 @@ int main(int argc, char** argv)
       add("imf_" + std::to_string(i + 1), decomposition.imf(i));
     add("residue", residue);
     add("structure_measure", decomposition.structure_measure());
-    EMD::internal::write_positions(points, points.point_map(), denoised);
+    // The denoising: reconstruction from the residue (Eq. 11-12), with the defaults.
+    std::cout << "Denoising" << std::endl;
+    if (!CGAL::emd_smooth_point_set<Concurrency_tag>(points, k,
+          CGAL::parameters::point_map(points.point_map()).callback(progress)))
+      return EXIT_FAILURE;
   } catch (const std::exception& e) {
     std::cerr << "Error: " << e.what() << std::endl;
     return EXIT_FAILURE;
