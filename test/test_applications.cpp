@@ -90,6 +90,12 @@ static void test_enhancement()
     thrown = true;
   }
   check(thrown && c.points == base.points, "NaN coefficient: Invalid_input, points unchanged");
+  int calls = 0;
+  const bool done = CGAL::emd_enhance_point_set<CGAL::Sequential_tag>(c.indices, k,
+    EMD::parameters::scaling_coefficients(std::vector<double>{2.0, 1.0},
+      CGAL::parameters::point_map(c.point_map())
+        .callback(std::function<bool(double)>([&](double) { return ++calls < 3; }))));
+  check(!done && c.points == base.points, "cancelled emd_enhance_point_set: false, points unchanged");
 }
 
 int main()

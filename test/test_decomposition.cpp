@@ -8,6 +8,7 @@
 
 #include <CGAL/Point_set_EMD_3/Point_set_mode_decomposition.h>
 #include <CGAL/compute_laplacian_signal.h>
+#include <CGAL/emd_decompose_point_set.h>
 #include <CGAL/emd_smooth_point_set.h>
 
 using namespace EMD_test;
@@ -71,8 +72,13 @@ static void test_exactness_and_reconstruction()
     }
   }
   Indexed_cloud sphere(sample_sphere(5000, 1.0));
-  Decomposition d;
-  d.compute(sphere.indices, k, CGAL::parameters::point_map(sphere.point_map()));
+  Decomposition d = CGAL::emd_decompose_point_set<CGAL::Sequential_tag>(sphere.indices, k,
+    CGAL::parameters::point_map(sphere.point_map()));
+  Decomposition same;
+  same.compute(sphere.indices, k, CGAL::parameters::point_map(sphere.point_map()));
+  check(d.number_of_imfs() == same.number_of_imfs() &&
+        max_abs_difference(d.residue(), same.residue()) == 0,
+        "one-shot emd_decompose_point_set == Point_set_mode_decomposition::compute");
   const double move = rms_move(to_points(d.reconstruct(d.signal())), sphere.points) / d.spacing();
   check(move < 0.05, "f' = f: RMS displacement < 0.05 h on a clean sphere", move);
 }
