@@ -4,7 +4,9 @@
 // systems on a synthetic point cloud.  Usage:
 //   solver_study [n1 n2 ...] [--k K] [--reps R] [--tol T] [--no-direct] [--jacobi]
 //                [--orderings | --only-orderings] [--shifts s1,s2,..]
-//                [--two-level <hops><smoothing><a|m>[s][:tol],...]   e.g. 11ms:1e-6
+//                [--two-level <hops><smoothing><a|m>[s][q][:tol],...]   e.g. 11ms:1e-6
+//                [--no-envelopes] [--recon-taus t1,t2,..] [--recon-tol T]
+// ('q': sequential sparse products; τ of the reconstruction relative to mean|L_ii|)
 // Run with OPENBLAS_NUM_THREADS=1 on this 2-core machine: 2 threads made CHOLMOD
 // factorisations/solves no faster and the 25k case up to 3x slower (threads spin).
 // Prints, per size and strategy: setup time, median time per envelope solve,
@@ -186,7 +188,9 @@ int main(int argc, char** argv)
   bool direct = true, jacobi = false, orderings = false, only_orderings = false;
   std::vector<double> shifts = {1e-2, 1e-3, 1e-4};
   std::vector<std::string> two_level;
-  double tol = 1e-8;
+  double tol = 1e-8, recon_tol = 1e-8;
+  std::vector<double> recon_taus = {0.1, 0.5};
+  bool envelopes = true;
   for(int a = 1; a < argc; ++a) {
     if(!std::strcmp(argv[a], "--k") && a + 1 < argc) k = std::size_t(std::atoi(argv[++a]));
     else if(!std::strcmp(argv[a], "--reps") && a + 1 < argc) reps = std::atoi(argv[++a]);
@@ -203,6 +207,19 @@ int main(int argc, char** argv)
       }
     }
     else if(!std::strcmp(argv[a], "--no-direct")) direct = false;
+    else if(!std::strcmp(argv[a], "--no-envelopes")) envelopes = false;
+    else if(!std::strcmp(argv[a], "--recon-tol") && a + 1 < argc) recon_tol = std::atof(argv[++a]);
+    else if(!std::strcmp(argv[a], "--recon-taus") && a + 1 < argc) {
+      recon_taus.clear();
+      std::string s = argv[++a];
+      std::size_t pos = 0;
+      while(pos < s.size()) {
+        std::size_t e = s.find(',', pos);
+        if(e == std::string::npos) e = s.size();
+        recon_taus.push_back(std::atof(s.substr(pos, e - pos).c_str()));
+        pos = e + 1;
+      }
+    }
     else if(!std::strcmp(argv[a], "--two-level") && a + 1 < argc) {
       std::string s = argv[++a];
       std::size_t pos = 0;
@@ -290,6 +307,7 @@ int main(int argc, char** argv)
     }
 
     if(only_orderings) continue;
+    if(envelopes) {
     const double ms[2] = {0., m};
     // exact reference
     std::vector<Eigen::VectorXd> exact(cases.size() * 2);
@@ -347,6 +365,7 @@ int main(int argc, char** argv)
       st.opt.prolongation_smoothing = v[1] - '0';
       st.opt.multiplicative = v.size() > 2 && v[2] == 'm';
       st.opt.round_aggregates = !(v.size() > 3 && v[3] == 's'); // 's': small aggregates
+      st.opt.parallel = v.find('q') == std::string::npos;       // 'q': sequential products
       st.opt.tolerance = vtol;
       st.opt.direct_fallback = false;
       strats.push_back(st);
@@ -361,12 +380,14 @@ int main(int argc, char** argv)
         std::printf("  %-28s setup %6.2fs\n", st.name.c_str(), ts);
       for(std::size_t c = 0; c < cases.size(); ++c)
         for(int im = 0; im < 2; ++im) {
-          std::vector<double> times;
+          std::vector<double> times, tsetup, titer;
           Eigen::VectorXd g;
           for(int r = 0; r < reps; ++r) {
             double t = now();
             g = S.interpolate(cases[c].anchors, cases[c].f, ms[im]);
             times.push_back(now() - t);
+            tsetup.push_back(S.last_report().setup_seconds);
+            titer.push_back(S.last_report().iteration_seconds);
           }
           double rel = -1., relinf = -1.;
           if(direct) {
@@ -374,31 +395,69 @@ int main(int argc, char** argv)
             rel = (g - e).norm() / e.norm();
             relinf = (g - e).cwiseAbs().maxCoeff() / (cases[c].f.maxCoeff() - cases[c].f.minCoeff());
           }
-          std::printf("    %-7s m=%-6s %6.3fs  it %4d  res %.1e  conv %d  relerr2 %.2e  errinf/range %.2e\n",
-                      cases[c].name.c_str(), im ? "0.1d" : "0", median(times),
+          std::printf("    %-7s m=%-6s %6.3fs (setup %.3f, its %.3f)  it %4d  res %.1e  conv %d  relerr2 %.2e  errinf/range %.2e\n",
+                      cases[c].name.c_str(), im ? "0.1d" : "0", median(times), median(tsetup), median(titer),
                       S.last_report().iterations, S.last_report().relative_residual,
                       int(S.last_report().success), rel, relinf);
         }
     }
 
-    // reconstruction
-    {
-      const double tau = 0.01 * P.mean_abs_diag; // scale-free τ (relative to |L_ii|)
-      double ts = now();
-      PSE::Reconstruction_solver R(P.L, tau);
-      ts = now() - ts;
-      Eigen::MatrixXd rhs = Eigen::MatrixXd::Random(long(n), 3);
-      std::vector<double> times;
-      Eigen::MatrixXd U;
-      for(int r = 0; r < reps; ++r) {
-        double t = now();
-        U = R.solve(rhs);
-        times.push_back(now() - t);
+    } // envelopes
+
+    // reconstruction (Eq. 11-12): factorised vs iterative, τ_eff = τ · mean|L_ii|
+    for(double tau_rel : recon_taus) {
+      const double tau = tau_rel * P.mean_abs_diag;
+      // realistic right-hand side R = diag(f') N − L P (unit-sphere normals), and an
+      // edited one for the re-synthesis (f' scaled by 1.5)
+      const Eigen::VectorXd fs = make_signal(P, 2, 11);
+      Eigen::MatrixXd Pm(long(n), 3), Nm(long(n), 3);
+      for(std::size_t i = 0; i < n; ++i) {
+        const Point& p = P.points[i];
+        Pm.row(long(i)) << p.x(), p.y(), p.z();
+        Nm.row(long(i)) = Pm.row(long(i)).normalized();
       }
-      const Eigen::MatrixXd res = SpMat(P.L.transpose()) * (P.L * U) + tau * tau * U
-                                  - SpMat(P.L.transpose()) * rhs;
-      std::printf("  Reconstruction tau=0.01d: setup %.2fs  solve(3 rhs) %.3fs  rel.res %.1e  info %d\n",
-                  ts, median(times), res.norm() / (SpMat(P.L.transpose()) * rhs).norm(), int(R.info()));
+      const Eigen::MatrixXd LP = P.L * Pm;
+      const double hscale = 0.01 * std::sqrt(4. * M_PI / double(n)); // f' in units of spacing
+      Eigen::MatrixXd rhs = (hscale * fs).asDiagonal() * Nm - LP;
+      Eigen::MatrixXd rhs2 = (1.5 * hscale * fs).asDiagonal() * Nm - LP;
+      double ts = now();
+      PSE::Reconstruction_solver RF(P.L, tau);
+      ts = now() - ts;
+      double t1 = now();
+      const Eigen::MatrixXd UF = RF.solve(rhs);
+      t1 = now() - t1;
+      const Eigen::MatrixXd UF2 = RF.solve(rhs2);
+      std::printf("  Reconstruction tau=%.3gd factorised: setup %.2fs (analysis+numeric)  solve(3) %.3fs  info %d\n",
+                  tau_rel, ts, t1, int(RF.info()));
+      PSE::Reconstruction_solver_options ro;
+      ro.tolerance = recon_tol;
+      ro.factorized_fallback = false;
+      double ti = now();
+      PSE::Reconstruction_solver RI(P.L, tau, PSE::Reconstruction_mode::Iterative, ro);
+      ti = now() - ti;
+      double t2 = now();
+      const Eigen::MatrixXd UI = RI.solve(rhs);
+      t2 = now() - t2;
+      const PSE::Reconstruction_solve_report r1 = RI.last_report();
+      double t3 = now();
+      const Eigen::MatrixXd UI2 = RI.solve(rhs2, &UI); // re-synthesis, warm start
+      t3 = now() - t3;
+      const PSE::Reconstruction_solve_report r2 = RI.last_report();
+      double t4 = now();
+      const Eigen::MatrixXd UI3 = RI.solve(rhs2); // re-synthesis, cold start
+      t4 = now() - t4;
+      const PSE::Reconstruction_solve_report r3 = RI.last_report();
+      auto relerr = [](const Eigen::MatrixXd& A, const Eigen::MatrixXd& B) {
+        return (A - B).norm() / B.norm();
+      };
+      auto maxerr = [&](const Eigen::MatrixXd& A, const Eigen::MatrixXd& B) {
+        return (A - B).cwiseAbs().maxCoeff() / std::sqrt(4. * M_PI / double(n)); // / spacing
+      };
+      std::printf("  Reconstruction tau=%.3gd iterative (tol %.0e, coarse %ld): setup %.2fs  solve(3) %.3fs it %d conv %d"
+                  "  relerr %.2e maxerr/spacing %.2e\n", tau_rel, recon_tol, long(RI.coarse_size()), ti, t2,
+                  r1.iterations, int(r1.success), relerr(UI, UF), maxerr(UI, UF));
+      std::printf("      re-synthesis warm %.3fs it %d relerr %.2e | cold %.3fs it %d relerr %.2e\n",
+                  t3, r2.iterations, relerr(UI2, UF2), t4, r3.iterations, relerr(UI3, UF2));
     }
   }
   return 0;

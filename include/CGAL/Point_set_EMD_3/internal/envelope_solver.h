@@ -12,8 +12,16 @@
 #include <Eigen/Core>
 #include <Eigen/SparseCore>
 
+#ifdef CGAL_LINKED_WITH_TBB
+#  include <tbb/blocked_range.h>
+#  include <tbb/parallel_for.h>
+#endif
+
 #include <algorithm>
+#include <chrono>
+#include <cmath>
 #include <cstddef>
+#include <memory>
 #include <stdexcept>
 #include <vector>
 
@@ -22,6 +30,439 @@ namespace Point_set_EMD_3 {
 namespace internal {
 
 /// \cond SKIP_IN_MANUAL
+
+typedef Eigen::SparseMatrix<double, Eigen::RowMajor, int> Sp_row_matrix;
+/// n x r block of vectors, row-major so that one sparse row meets all r columns at once.
+typedef Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> Row_block;
+
+/// Y = M X  (+ diag ∘ V when `diag` is given; V = X if `V` is nullptr), rows i with
+/// mask[i] != 0 set to zero.  M: compressed row-major sparse; X, V, Y: row-major n x r
+/// blocks (Y must not alias X or V).
+/// With `parallel` and TBB, rows are split into blocks handled by different threads;
+/// every output row is summed by one thread in a fixed order, so the result is
+/// bitwise identical to the sequential one.
+inline void sparse_times_block(const Sp_row_matrix& M, const double* X, double* Y, Eigen::Index r,
+                               bool parallel, const double* diag = nullptr,
+                               const char* mask = nullptr, const double* V = nullptr)
+{
+  if(V == nullptr) V = X;
+  const int* ptr = M.outerIndexPtr();
+  const int* idx = M.innerIndexPtr();
+  const double* val = M.valuePtr();
+  const Eigen::Index n = M.rows();
+  auto rows = [=](Eigen::Index b, Eigen::Index e) {
+    if(r == 1) {
+      for(Eigen::Index i = b; i < e; ++i) {
+        if(mask != nullptr && mask[i]) { Y[i] = 0.; continue; }
+        double s = 0.;
+        for(int p = ptr[i]; p < ptr[i + 1]; ++p) s += val[p] * X[idx[p]];
+        if(diag != nullptr) s += diag[i] * V[i];
+        Y[i] = s;
+      }
+      return;
+    }
+    for(Eigen::Index i = b; i < e; ++i) {
+      double* y = Y + i * r;
+      if(mask != nullptr && mask[i]) { std::fill(y, y + r, 0.); continue; }
+      for(Eigen::Index c0 = 0; c0 < r; c0 += 4) {
+        const Eigen::Index nc = std::min<Eigen::Index>(4, r - c0);
+        double s[4] = {0., 0., 0., 0.};
+        for(int p = ptr[i]; p < ptr[i + 1]; ++p) {
+          const double v = val[p];
+          const double* x = X + Eigen::Index(idx[p]) * r + c0;
+          for(Eigen::Index c = 0; c < nc; ++c) s[c] += v * x[c];
+        }
+        if(diag != nullptr)
+          for(Eigen::Index c = 0; c < nc; ++c) s[c] += diag[i] * V[i * r + c0 + c];
+        for(Eigen::Index c = 0; c < nc; ++c) y[c0 + c] = s[c];
+      }
+    }
+  };
+#ifdef CGAL_LINKED_WITH_TBB
+  if(parallel && n >= 8192) {
+    tbb::parallel_for(tbb::blocked_range<Eigen::Index>(0, n, 2048),
+                      [&](const tbb::blocked_range<Eigen::Index>& R) { rows(R.begin(), R.end()); });
+    return;
+  }
+#else
+  (void)parallel;
+#endif
+  rows(0, n);
+}
+
+inline void sparse_times_block(const Sp_row_matrix& M, const Row_block& X, Row_block& Y,
+                               bool parallel, const double* diag = nullptr,
+                               const char* mask = nullptr, const Row_block* V = nullptr)
+{
+  Y.resize(M.rows(), X.cols());
+  sparse_times_block(M, X.data(), Y.data(), X.cols(), parallel, diag, mask,
+                     V != nullptr ? V->data() : nullptr);
+}
+
+/// Conjugate gradient on the r columns of B at once (r independent PCG recurrences that
+/// share the operator and preconditioner applications).  `apply_A(const Row_block&,
+/// Row_block&)`, `apply_P(const Row_block&, Row_block&)`; both must be linear and map a
+/// zero column to a zero column.  Column c stops when ||b_c − A x_c|| <= tolerance ||b_c||.
+/// The report gives the largest iteration count and relative residual over the columns.
+template <class ApplyA, class ApplyP>
+PCG_report block_conjugate_gradient(ApplyA&& apply_A, ApplyP&& apply_P, const Row_block& B,
+                                    Row_block& X, double tolerance, int max_iterations)
+{
+  PCG_report rep;
+  const Eigen::Index n = B.rows(), r = B.cols();
+  if(X.rows() != n || X.cols() != r) X = Row_block::Zero(n, r);
+  std::vector<double> bn(static_cast<std::size_t>(r)), rn(bn), rz(bn);
+  std::vector<char> done(static_cast<std::size_t>(r), 0);
+  Row_block R(n, r), Z(n, r), P(n, r), Q(n, r);
+  apply_A(X, Q);
+  R = B - Q;
+  int n_done = 0;
+  for(Eigen::Index c = 0; c < r; ++c) {
+    bn[c] = B.col(c).norm();
+    rn[c] = R.col(c).norm();
+    if(bn[c] == 0.) { X.col(c).setZero(); rn[c] = 0.; }
+    if(rn[c] <= tolerance * bn[c]) { done[c] = 1; ++n_done; R.col(c).setZero(); }
+  }
+  rep.converged = true;
+  if(n_done < r) {
+    apply_P(R, Z);
+    P = Z;
+    for(Eigen::Index c = 0; c < r; ++c) rz[c] = R.col(c).dot(Z.col(c));
+    for(int it = 0; it < max_iterations && n_done < r; ++it) {
+      apply_A(P, Q);
+      for(Eigen::Index c = 0; c < r; ++c) {
+        if(done[c]) continue;
+        const double pq = P.col(c).dot(Q.col(c));
+        if(!(pq > 0.)) { // loss of positive definiteness: give up on this column
+          done[c] = 2; ++n_done; R.col(c).setZero(); P.col(c).setZero();
+          continue;
+        }
+        const double alpha = rz[c] / pq;
+        X.col(c) += alpha * P.col(c);
+        R.col(c) -= alpha * Q.col(c);
+        rn[c] = R.col(c).norm();
+        rep.iterations = it + 1;
+        if(rn[c] <= tolerance * bn[c]) {
+          done[c] = 1; ++n_done; R.col(c).setZero(); P.col(c).setZero();
+        }
+      }
+      if(n_done == r) break;
+      apply_P(R, Z);
+      for(Eigen::Index c = 0; c < r; ++c) {
+        if(done[c]) continue;
+        const double rz_new = R.col(c).dot(Z.col(c));
+        P.col(c) = Z.col(c) + (rz_new / rz[c]) * P.col(c);
+        rz[c] = rz_new;
+      }
+    }
+  }
+  for(Eigen::Index c = 0; c < r; ++c) {
+    if(done[c] != 1) rep.converged = false;
+    if(bn[c] > 0.) rep.relative_residual = std::max(rep.relative_residual, rn[c] / bn[c]);
+  }
+  return rep;
+}
+
+/// Settings of the two-level preconditioner (see `Envelope_strategy::PCG_two_level`).
+struct Two_level_settings
+{
+  int coarsening_hops = 1;
+  bool round_aggregates = false;
+  int prolongation_smoothing = 1;
+  bool multiplicative = true;
+  double jacobi_damping = 0.7;
+  bool parallel = true;
+};
+
+/// Two-level preconditioner for  Ã = (LᵀL + diag(d)) restricted to the free points
+/// (anchors: rows/columns removed).  Coarse space: smoothed aggregation over a graph
+/// (the kNN graph).  The coarse operator PᵀLᵀLP, PᵀP and the symbolic analysis of the
+/// coarse Cholesky factor (on the union pattern, explicit zeros kept) are computed once
+/// by `build()`; `set_anchors()` only corrects the values for the anchors:
+///   P̂ᵀÃP̂ = PᵀAP − (ZP)ᵀ(ZAP) − (ZAP)ᵀ(ZP) + (ZP)ᵀ(ZAZᵀ)(ZP) + Pᵀ diag(d) P
+/// (Z = anchor selector, d = 0 on anchors), then factorises numerically.
+class Two_level_preconditioner
+{
+public:
+  typedef Eigen::SparseMatrix<double, Eigen::ColMajor, int> SpMat;
+
+  /// `adj_ptr` (size n+1) / `adj`: the aggregation graph in CSR form.
+  bool build(const SpMat& L, const std::vector<std::size_t>& adj_ptr,
+             const std::vector<std::size_t>& adj, const Two_level_settings& settings)
+  {
+    m_settings = settings;
+    const Eigen::Index n = L.rows();
+    m_n = n;
+    SpMat P = aggregate_and_smooth(L, adj_ptr, adj);
+    m_P = P;
+    m_Pr = Sp_row_matrix(m_P);
+    m_Pt = Sp_row_matrix(m_P.transpose());
+    const SpMat C = L * m_P;
+    m_Cr = Sp_row_matrix(C);
+    const Eigen::Index nc = m_P.cols();
+    const SpMat base = SpMat(C.transpose() * C);
+    const SpMat ptp = SpMat(m_P.transpose() * m_P);
+    SpMat I(nc, nc);
+    I.setIdentity();
+    SpMat patt = SpMat(base.cwiseAbs() + ptp.cwiseAbs() + I);
+    m_pattern = SpMat(patt.triangularView<Eigen::Upper>());
+    m_pattern.makeCompressed();
+    m_base.assign(std::size_t(m_pattern.nonZeros()), 0.);
+    m_ptp.assign(m_base.size(), 0.);
+    bool ok = scatter(base, 1., m_base, false) && scatter(ptp, 1., m_ptp, false);
+    m_diag_pos.resize(std::size_t(nc));
+    for(Eigen::Index j = 0; j < nc; ++j) m_diag_pos[std::size_t(j)] = find(j, j);
+    m_coarse = Sparse_cholesky(Cholesky_ordering::AMD);
+    m_built = ok && m_coarse.analyze(m_pattern);
+    return m_built;
+  }
+
+  /// Coarse matrix for the anchor set (`is_anchor`, size n) and the free diagonal `d`
+  /// (size n, or empty for zero); numeric factorisation.  `L`: the matrix given to build().
+  bool set_anchors(const SpMat& L, const std::vector<char>& is_anchor, const Eigen::VectorXd& d)
+  {
+    if(!m_built) return false;
+    std::vector<double> vals = m_base;
+    const Eigen::Index n = m_n, nc = m_P.cols();
+    std::vector<int> anchors;
+    for(Eigen::Index i = 0; i < n; ++i)
+      if(is_anchor[std::size_t(i)]) anchors.push_back(int(i));
+    const Eigen::Index na = Eigen::Index(anchors.size());
+    bool ok = true;
+    if(na > 0) {
+      // Lᴧ: the columns of L at the anchors (n x na); Pa = ZP (na x nc)
+      std::vector<Eigen::Triplet<double, int>> T;
+      T.reserve(std::size_t(L.nonZeros() / std::max<Eigen::Index>(1, n) + 1) * anchors.size());
+      for(Eigen::Index a = 0; a < na; ++a)
+        for(SpMat::InnerIterator it(L, anchors[std::size_t(a)]); it; ++it)
+          T.emplace_back(int(it.row()), int(a), it.value());
+      SpMat LA(n, na);
+      LA.setFromTriplets(T.begin(), T.end());
+      T.clear();
+      for(Eigen::Index a = 0; a < na; ++a)
+        for(Sp_row_matrix::InnerIterator it(m_Pr, anchors[std::size_t(a)]); it; ++it)
+          T.emplace_back(int(a), int(it.col()), it.value());
+      Sp_row_matrix Pa(na, nc);
+      Pa.setFromTriplets(T.begin(), T.end());
+      const Sp_row_matrix LAt = LA.transpose();        // na x n
+      const Sp_row_matrix G = LAt * m_Cr;               // ZAP = LᴧᵀLP, na x nc
+      const Sp_row_matrix H = LAt * Sp_row_matrix(LA);  // ZAZᵀ, na x na
+      const Sp_row_matrix PaT = Pa.transpose();         // nc x na
+      const Sp_row_matrix X = PaT * G;                  // (ZP)ᵀ(ZAP)
+      const Sp_row_matrix HPa = H * Pa;
+      const Sp_row_matrix Y = PaT * HPa;                // (ZP)ᵀ(ZAZᵀ)(ZP)
+      ok = ok && scatter_rows(X, -1., vals, true) && scatter_rows(Y, 1., vals, false);
+    }
+    if(d.size() == n && d.cwiseAbs().maxCoeff() > 0.) {
+      std::vector<Eigen::Triplet<double, int>> T;
+      Eigen::Index nd = 0;
+      for(Eigen::Index i = 0; i < n; ++i) {
+        if(is_anchor[std::size_t(i)] || !(d[i] > 0.)) continue;
+        const double s = std::sqrt(d[i]);
+        for(Sp_row_matrix::InnerIterator it(m_Pr, i); it; ++it)
+          T.emplace_back(int(nd), int(it.col()), s * it.value());
+        ++nd;
+      }
+      Sp_row_matrix Pd(nd, nc);
+      Pd.setFromTriplets(T.begin(), T.end());
+      const Sp_row_matrix PdT = Pd.transpose();
+      const Sp_row_matrix W = PdT * Pd;
+      ok = ok && scatter_rows(W, 1., vals, false);
+    }
+    if(!ok) return false; // cannot happen: the pattern contains every product's pattern
+    // coarse unknowns whose aggregate lies entirely in Λ: decoupled, unit-scaled diagonal
+    std::vector<char> empty(std::size_t(nc), 1);
+    for(Eigen::Index j = 0; j < nc; ++j)
+      for(SpMat::InnerIterator it(m_P, j); it; ++it)
+        if(!is_anchor[std::size_t(it.row())] && it.value() != 0.) { empty[std::size_t(j)] = 0; break; }
+    return finish(vals, &empty);
+  }
+
+  /// Coarse matrix Pᵀ(LᵀL + s I)P (no anchors); numeric factorisation.
+  bool set_shift(double s)
+  {
+    if(!m_built) return false;
+    std::vector<double> vals = m_base;
+    for(std::size_t t = 0; t < vals.size(); ++t) vals[t] += s * m_ptp[t];
+    return finish(vals, nullptr);
+  }
+
+  /// out = M⁻¹ R.  `apply_A` applies the fine operator (masked), `inv_diag` its inverse
+  /// diagonal (zero on anchors), `mask` (or nullptr) the anchors.
+  template <class ApplyA>
+  void apply(const Row_block& R, Row_block& out, ApplyA&& apply_A, const Eigen::VectorXd& inv_diag,
+             const char* mask)
+  {
+    const double om = m_settings.jacobi_damping;
+    if(!m_settings.multiplicative) {
+      out.noalias() = (om * inv_diag).asDiagonal() * R;
+      coarse_correct(R, out, mask);
+      return;
+    }
+    // symmetric V-cycle: pre-smooth, coarse correction, post-smooth
+    out.noalias() = (om * inv_diag).asDiagonal() * R;
+    apply_A(out, m_w1);
+    m_w2 = R - m_w1;
+    coarse_correct(m_w2, out, mask);
+    apply_A(out, m_w1);
+    m_w2 = R - m_w1;
+    out.noalias() += (om * inv_diag).asDiagonal() * m_w2;
+  }
+
+  Eigen::Index coarse_size() const { return m_P.cols(); }
+  bool built() const { return m_built; }
+  const Sparse_cholesky& coarse_cholesky() const { return m_coarse; }
+
+private:
+  // out += mask(P Ac⁻¹ Pᵀ W); W vanishes on the anchors, so PᵀW = P̂ᵀW.
+  void coarse_correct(const Row_block& W, Row_block& out, const char* mask)
+  {
+    const bool par = m_settings.parallel;
+    sparse_times_block(m_Pt, W, m_wc, par);
+    m_bc = m_wc; // column-major copy for the coarse solve
+    m_coarse.solve(m_bc, m_xc);
+    m_wc = m_xc;
+    sparse_times_block(m_Pr, m_wc, m_w3, par, nullptr, mask);
+    out += m_w3;
+  }
+
+  bool finish(std::vector<double>& vals, const std::vector<char>* empty)
+  {
+    const Eigen::Index nc = m_P.cols();
+    double dmax = 0.;
+    for(Eigen::Index j = 0; j < nc; ++j) dmax = std::max(dmax, vals[m_diag_pos[std::size_t(j)]]);
+    if(!(dmax > 0.)) dmax = 1.;
+    if(empty != nullptr) {
+      const int* ptr = m_pattern.outerIndexPtr();
+      const int* idx = m_pattern.innerIndexPtr();
+      for(Eigen::Index j = 0; j < nc; ++j)
+        for(int p = ptr[j]; p < ptr[j + 1]; ++p)
+          if((*empty)[std::size_t(j)] || (*empty)[std::size_t(idx[p])])
+            vals[std::size_t(p)] = (idx[p] == j) ? dmax : 0.;
+    }
+    for(Eigen::Index j = 0; j < nc; ++j) vals[m_diag_pos[std::size_t(j)]] += 1e-12 * dmax;
+    std::copy(vals.begin(), vals.end(), m_pattern.valuePtr());
+    return m_coarse.factorize(m_pattern);
+  }
+
+  std::size_t find(Eigen::Index i, Eigen::Index j) const
+  {
+    const int* b = m_pattern.innerIndexPtr() + m_pattern.outerIndexPtr()[j];
+    const int* e = m_pattern.innerIndexPtr() + m_pattern.outerIndexPtr()[j + 1];
+    const int* p = std::lower_bound(b, e, int(i));
+    if(p == e || *p != i) return std::size_t(-1);
+    return std::size_t(p - m_pattern.innerIndexPtr());
+  }
+
+  // vals += scale * upper(T), T column-major symmetric (entries with row <= col used)
+  bool scatter(const SpMat& T, double scale, std::vector<double>& vals, bool) const
+  {
+    for(Eigen::Index j = 0; j < T.outerSize(); ++j)
+      for(SpMat::InnerIterator it(T, j); it; ++it) {
+        if(it.row() > j) continue;
+        const std::size_t p = find(it.row(), j);
+        if(p == std::size_t(-1)) return false;
+        vals[p] += scale * it.value();
+      }
+    return true;
+  }
+
+  // vals += scale * upper(T + Tᵀ) if `symmetrise`, else scale * upper(T) (T symmetric);
+  // T row-major.
+  bool scatter_rows(const Sp_row_matrix& T, double scale, std::vector<double>& vals,
+                    bool symmetrise) const
+  {
+    for(Eigen::Index i = 0; i < T.outerSize(); ++i)
+      for(Sp_row_matrix::InnerIterator it(T, i); it; ++it) {
+        const Eigen::Index j = it.col();
+        if(!symmetrise && i > j) continue;
+        const std::size_t p = find(std::min(i, j), std::max(i, j));
+        if(p == std::size_t(-1)) return false;
+        vals[p] += ((symmetrise && i == j) ? 2. : 1.) * scale * it.value();
+      }
+    return true;
+  }
+
+  // Seeds by a greedy pass over the points; the aggregate of a seed = the not yet
+  // aggregated points within `coarsening_hops` hops.  Tentative prolongation =
+  // aggregate indicators, then smoothed by  I + ω L/|L_ii|  (ω = 2/3).
+  SpMat aggregate_and_smooth(const SpMat& L, const std::vector<std::size_t>& adj_ptr,
+                             const std::vector<std::size_t>& adj) const
+  {
+    const Eigen::Index n = L.rows();
+    std::vector<int> agg(std::size_t(n), -1);
+    int nc = 0;
+    std::vector<std::size_t> front, next;
+    for(Eigen::Index i = 0; i < n; ++i) {
+      if(agg[std::size_t(i)] >= 0) continue;
+      bool free_nb = true; // a seed only if none of its neighbours is aggregated
+      if(m_settings.round_aggregates)
+        for(std::size_t t = adj_ptr[std::size_t(i)]; t < adj_ptr[std::size_t(i) + 1] && free_nb; ++t)
+          free_nb = agg[adj[t]] < 0;
+      if(!free_nb) continue;
+      agg[std::size_t(i)] = nc;
+      front.assign(1, std::size_t(i));
+      for(int h = 0; h < m_settings.coarsening_hops; ++h) {
+        next.clear();
+        for(std::size_t p : front)
+          for(std::size_t t = adj_ptr[p]; t < adj_ptr[p + 1]; ++t) {
+            const std::size_t q = adj[t];
+            if(agg[q] < 0) { agg[q] = nc; next.push_back(q); }
+          }
+        front.swap(next);
+      }
+      ++nc;
+    }
+    // leftovers: join the aggregate of an aggregated neighbour (repeat until done)
+    bool changed = true;
+    while(changed) {
+      changed = false;
+      for(Eigen::Index i = 0; i < n; ++i) {
+        if(agg[std::size_t(i)] >= 0) continue;
+        for(std::size_t t = adj_ptr[std::size_t(i)]; t < adj_ptr[std::size_t(i) + 1]; ++t) {
+          const int a = agg[adj[t]];
+          if(a >= 0) { agg[std::size_t(i)] = a; changed = true; break; }
+        }
+      }
+    }
+    for(Eigen::Index i = 0; i < n; ++i)
+      if(agg[std::size_t(i)] < 0) agg[std::size_t(i)] = nc++; // isolated points
+    std::vector<Eigen::Triplet<double, int>> T;
+    T.reserve(std::size_t(n));
+    for(Eigen::Index i = 0; i < n; ++i) T.emplace_back(int(i), agg[std::size_t(i)], 1.);
+    SpMat P(n, nc);
+    P.setFromTriplets(T.begin(), T.end());
+    // smoother S = I + ω D⁻¹ L, D = |diag L|
+    SpMat S = L;
+    Eigen::VectorXd dinv = Eigen::VectorXd::Zero(n);
+    for(Eigen::Index j = 0; j < n; ++j)
+      for(SpMat::InnerIterator it(L, j); it; ++it)
+        if(it.row() == j) dinv[j] = (it.value() != 0.) ? 1. / std::abs(it.value()) : 0.;
+    const double omega = 2. / 3.;
+    for(Eigen::Index j = 0; j < n; ++j)
+      for(SpMat::InnerIterator it(S, j); it; ++it) {
+        it.valueRef() *= omega * dinv[it.row()];
+        if(it.row() == j) it.valueRef() += 1.;
+      }
+    for(int p = 0; p < m_settings.prolongation_smoothing; ++p)
+      P = SpMat(S * P).pruned(1e-3); // drop tiny tails to keep P sparse
+    P.makeCompressed();
+    return P;
+  }
+
+  Two_level_settings m_settings;
+  Eigen::Index m_n = 0;
+  SpMat m_P;                  // prolongation n x nc
+  Sp_row_matrix m_Pr, m_Pt, m_Cr;
+  SpMat m_pattern;            // upper triangle of the coarse pattern
+  std::vector<double> m_base, m_ptp;
+  std::vector<std::size_t> m_diag_pos;
+  Sparse_cholesky m_coarse{Cholesky_ordering::AMD};
+  bool m_built = false;
+  Row_block m_w1, m_w2, m_w3, m_wc;
+  Eigen::MatrixXd m_bc, m_xc;
+};
+
 
 /// How `Envelope_solver::interpolate()` solves its system.
 enum class Envelope_strategy
@@ -72,6 +513,10 @@ struct Envelope_solver_options
   bool multiplicative = true;
   /// PCG_two_level: Jacobi damping.
   double jacobi_damping = 0.7;
+  /// Parallel sparse products with TBB (when CGAL_LINKED_WITH_TBB is defined); every
+  /// output entry is summed by one thread in a fixed order: results do not depend on
+  /// the number of threads.
+  bool parallel = true;
 };
 
 /// What the last `interpolate()` call did.
@@ -81,6 +526,10 @@ struct Envelope_solve_report
   int iterations = 0;
   double relative_residual = 0.;
   bool success = false;
+  /// Wall-clock seconds of the per-call preconditioner setup (PCG_two_level: coarse
+  /// operator correction + numeric factorisation) and of the iterations.
+  double setup_seconds = 0.;
+  double iteration_seconds = 0.;
 };
 
 /// Biharmonic interpolation with hard anchors on a fixed Laplacian L (n x n):
@@ -95,7 +544,8 @@ struct Envelope_solve_report
 ///
 /// Constructed once per Laplacian; every call to `interpolate()` may use a different
 /// anchor set.  `neighbors` is flat, size n·k: entries [i·k, (i+1)·k) are the k
-/// neighbours of point i (itself excluded).  It is only used when m > 0.
+/// neighbours of point i (itself excluded).  It is used when m > 0 and, for
+/// PCG_two_level, to build the coarse space.
 class Envelope_solver
 {
 public:
@@ -114,6 +564,10 @@ public:
       throw std::invalid_argument("Envelope_solver: neighbors must have n*k entries");
     m_L.makeCompressed();
     m_Lt.makeCompressed();
+    m_Lr = Sp_row_matrix(m_L);
+    m_Ltr = Sp_row_matrix(m_L.transpose());
+    m_Lr.makeCompressed();
+    m_Ltr.makeCompressed();
 
     m_diagA = Eigen::VectorXd::Zero(n); // diag(LᵀL) = squared column norms of L
     for(Eigen::Index j = 0; j < n; ++j)
@@ -125,7 +579,16 @@ public:
     if(options.strategy == Envelope_strategy::PCG_jacobi)
       return;
     if(options.strategy == Envelope_strategy::PCG_two_level) {
-      setup_coarse_space();
+      std::vector<std::size_t> adj_ptr(std::size_t(n) + 1);
+      for(std::size_t i = 0; i <= std::size_t(n); ++i) adj_ptr[i] = i * m_k;
+      Two_level_settings s;
+      s.coarsening_hops = options.coarsening_hops;
+      s.round_aggregates = options.round_aggregates;
+      s.prolongation_smoothing = options.prolongation_smoothing;
+      s.multiplicative = options.multiplicative;
+      s.jacobi_damping = options.jacobi_damping;
+      s.parallel = options.parallel;
+      m_two_level.build(m_L, adj_ptr, m_neighbors, s);
       return;
     }
     m_Aupper = SpMat(m_Lt * m_L).triangularView<Eigen::Upper>();
@@ -185,7 +648,10 @@ public:
     }
 
     // right-hand side on F: −(LᵀL f̂)_F + m² c
-    Eigen::VectorXd b = -(m_Lt * (m_L * fhat)) + c;
+    Eigen::VectorXd b(n), tmp(n);
+    sparse_times_block(m_Lr, fhat.data(), tmp.data(), 1, m_options.parallel);
+    sparse_times_block(m_Ltr, tmp.data(), b.data(), 1, m_options.parallel);
+    b = c - b;
     mask(b, is_anchor);
 
     Eigen::VectorXd g;
@@ -218,76 +684,9 @@ public:
   double mean_diagonal() const { return m_mean_diag; }
   const Sparse_cholesky& cholesky() const { return m_cholesky; }
   /// PCG_two_level: number of coarse unknowns.
-  Eigen::Index coarse_size() const { return m_P.cols(); }
+  Eigen::Index coarse_size() const { return m_two_level.coarse_size(); }
 
 private:
-  // Seeds by a greedy pass over the points; the aggregate of a seed = the not yet
-  // aggregated points within `coarsening_hops` kNN hops.  Tentative prolongation =
-  // aggregate indicators, then smoothed by  I + ω L/|L_ii|  (ω = 2/3).
-  void setup_coarse_space()
-  {
-    const Eigen::Index n = m_L.rows();
-    std::vector<int> agg(std::size_t(n), -1);
-    int nc = 0;
-    std::vector<std::size_t> front, next;
-    for(Eigen::Index i = 0; i < n; ++i) {
-      if(agg[std::size_t(i)] >= 0) continue;
-      // a seed only if none of its neighbours is aggregated (keeps aggregates round)
-      bool free_nb = true;
-      for(std::size_t t = 0; t < m_k && free_nb && m_options.round_aggregates; ++t)
-        free_nb = agg[m_neighbors[std::size_t(i) * m_k + t]] < 0;
-      if(!free_nb) continue;
-      agg[std::size_t(i)] = nc;
-      front.assign(1, std::size_t(i));
-      for(int h = 0; h < m_options.coarsening_hops; ++h) {
-        next.clear();
-        for(std::size_t p : front)
-          for(std::size_t t = 0; t < m_k; ++t) {
-            const std::size_t q = m_neighbors[p * m_k + t];
-            if(agg[q] < 0) { agg[q] = nc; next.push_back(q); }
-          }
-        front.swap(next);
-      }
-      ++nc;
-    }
-    // leftovers: join the aggregate of an aggregated neighbour (repeat until done)
-    bool changed = true;
-    while(changed) {
-      changed = false;
-      for(Eigen::Index i = 0; i < n; ++i) {
-        if(agg[std::size_t(i)] >= 0) continue;
-        for(std::size_t t = 0; t < m_k; ++t) {
-          const int a = agg[m_neighbors[std::size_t(i) * m_k + t]];
-          if(a >= 0) { agg[std::size_t(i)] = a; changed = true; break; }
-        }
-      }
-    }
-    for(Eigen::Index i = 0; i < n; ++i)
-      if(agg[std::size_t(i)] < 0) agg[std::size_t(i)] = nc++; // isolated points
-    std::vector<Eigen::Triplet<double, int>> T;
-    T.reserve(std::size_t(n));
-    for(Eigen::Index i = 0; i < n; ++i) T.emplace_back(int(i), agg[std::size_t(i)], 1.);
-    SpMat P(n, nc);
-    P.setFromTriplets(T.begin(), T.end());
-    // smoother S = I + ω D⁻¹ L, D = |diag L|
-    SpMat S = m_L;
-    Eigen::VectorXd dinv(n);
-    for(Eigen::Index j = 0; j < n; ++j) dinv[j] = 0.;
-    for(Eigen::Index j = 0; j < n; ++j)
-      for(SpMat::InnerIterator it(m_L, j); it; ++it)
-        if(it.row() == j) dinv[j] = (it.value() != 0.) ? 1. / std::abs(it.value()) : 0.;
-    const double omega = 2. / 3.;
-    for(Eigen::Index j = 0; j < n; ++j)
-      for(SpMat::InnerIterator it(S, j); it; ++it) {
-        it.valueRef() *= omega * dinv[it.row()];
-        if(it.row() == j) it.valueRef() += 1.;
-      }
-    for(int p = 0; p < m_options.prolongation_smoothing; ++p)
-      P = SpMat(S * P).pruned(1e-3); // drop tiny tails to keep P sparse
-    P.makeCompressed();
-    m_P = P;
-  }
-
   static void mask(Eigen::VectorXd& v, const std::vector<char>& is_anchor)
   {
     for(Eigen::Index i = 0; i < v.size(); ++i)
@@ -358,77 +757,42 @@ private:
                             const Eigen::VectorXd& b, const Eigen::VectorXd* initial_guess)
   {
     const Eigen::Index n = m_L.rows();
-    Eigen::VectorXd tmp(n);
+    const bool par = m_options.parallel;
+    const char* msk = is_anchor.data();
+    Row_block tmp(n, 1);
     // operator of the reduced system, on vectors that vanish on Λ
-    auto apply_A = [&](const Eigen::VectorXd& v, Eigen::VectorXd& out) {
-      tmp.noalias() = m_L * v;
-      out.noalias() = m_Lt * tmp;
-      out += D.cwiseProduct(v);
-      mask(out, is_anchor);
+    auto apply_A = [&](const Row_block& v, Row_block& out) {
+      tmp.resize(v.rows(), v.cols());
+      sparse_times_block(m_Lr, v, tmp, par);
+      sparse_times_block(m_Ltr, tmp, out, par, D.data(), msk, &v);
     };
-    auto apply_A_ref = [&](const Eigen::VectorXd& v, Eigen::VectorXd& out) { apply_A(v, out); };
     Eigen::VectorXd inv_diag;
     const bool two_level = m_options.strategy == Envelope_strategy::PCG_two_level;
     if(m_options.strategy == Envelope_strategy::PCG_jacobi || two_level) {
       inv_diag = (m_diagA + D).cwiseInverse();
       mask(inv_diag, is_anchor);
     }
-    // coarse operator for the two-level preconditioner
-    SpMat Phat, Phat_t;
-    Sparse_cholesky coarse(Cholesky_ordering::AMD);
-    if(two_level) {
-      Phat = m_P;
-      for(Eigen::Index j = 0; j < Phat.outerSize(); ++j)
-        for(SpMat::InnerIterator it(Phat, j); it; ++it)
-          if(is_anchor[std::size_t(it.row())]) it.valueRef() = 0.;
-      Phat.prune(0.);
-      Phat_t = Phat.transpose();
-      const SpMat C = m_L * Phat;
-      SpMat Ac = SpMat(C.transpose() * C);
-      if(D.size() > 0 && D.cwiseAbs().maxCoeff() > 0.)
-        Ac += SpMat(Phat_t * D.asDiagonal() * Phat);
-      // columns emptied by the anchors: unit diagonal; plus a tiny relative shift
-      double dmax = 0.;
-      for(Eigen::Index j = 0; j < Ac.outerSize(); ++j)
-        for(SpMat::InnerIterator it(Ac, j); it; ++it)
-          if(it.row() == j) dmax = std::max(dmax, it.value());
-      SpMat I(Ac.rows(), Ac.cols());
-      I.setIdentity();
-      Ac += (1e-12 * (dmax > 0. ? dmax : 1.)) * I;
-      Ac = SpMat(Ac.triangularView<Eigen::Upper>());
-      if(!coarse.compute(Ac)) {
-        m_report.success = false;
-        return fhat;
-      }
+    const auto t_setup = std::chrono::steady_clock::now();
+    if(two_level && !m_two_level.set_anchors(m_L, is_anchor, D)) {
+      m_report.success = false;
+      return fhat;
     }
-    Eigen::MatrixXd Z;
-    Eigen::VectorXd w1, w2;
-    auto apply_P = [&](const Eigen::VectorXd& r, Eigen::VectorXd& out) {
+    const auto t_iter = std::chrono::steady_clock::now();
+    m_report.setup_seconds = std::chrono::duration<double>(t_iter - t_setup).count();
+    Eigen::MatrixXd Zc;
+    auto apply_P = [&](const Row_block& r, Row_block& out) {
       if(m_options.strategy == Envelope_strategy::PCG_jacobi) {
-        out = inv_diag.cwiseProduct(r);
+        out.noalias() = inv_diag.asDiagonal() * r;
         return;
       }
       if(two_level) {
-        const double om = m_options.jacobi_damping;
-        if(!m_options.multiplicative) {
-          coarse.solve(Eigen::MatrixXd(Phat_t * r), Z);
-          out = om * inv_diag.cwiseProduct(r) + Phat * Z.col(0);
-          return;
-        }
-        // symmetric V-cycle: pre-smooth, coarse correction, post-smooth
-        out = om * inv_diag.cwiseProduct(r);
-        apply_A_ref(out, w1);
-        w2 = r - w1;
-        coarse.solve(Eigen::MatrixXd(Phat_t * w2), Z);
-        out += Phat * Z.col(0);
-        apply_A_ref(out, w1);
-        w2 = r - w1;
-        out += om * inv_diag.cwiseProduct(w2);
+        m_two_level.apply(r, out, apply_A, inv_diag, msk);
         return;
       }
-      m_cholesky.solve(r, Z); // r vanishes on Λ already
-      out = Z.col(0);
-      mask(out, is_anchor);
+      m_cholesky.solve(Eigen::MatrixXd(r), Zc); // r vanishes on Λ already
+      out = Zc;
+      for(Eigen::Index i = 0; i < n; ++i)
+        if(is_anchor[std::size_t(i)]) out.row(i).setZero();
     };
     if(m_options.strategy == Envelope_strategy::PCG_shifted_cholesky && !m_prec_ok) {
       m_report.success = false;
@@ -442,26 +806,29 @@ private:
     else
       g0.setConstant(mean_anchor);
     mask(g0, is_anchor);
-    Eigen::VectorXd r0;
-    apply_A(g0, r0);
-    const Eigen::VectorXd rhs = b - r0;
-    Eigen::VectorXd x = Eigen::VectorXd::Zero(n);
+    Row_block G0 = g0, r0;
+    apply_A(G0, r0);
+    const Row_block rhs = Row_block(b) - r0;
+    Row_block x = Row_block::Zero(n, 1);
     // relative tolerance with respect to the full right-hand side b, not rhs
     const double bn = b.norm(), rn = rhs.norm();
     const double tol = (rn > 0.) ? m_options.tolerance * bn / rn : m_options.tolerance;
-    PCG_report rep = preconditioned_conjugate_gradient(apply_A, apply_P, rhs, x, tol,
-                                                       m_options.max_iterations);
+    PCG_report rep = block_conjugate_gradient(apply_A, apply_P, rhs, x, tol,
+                                              m_options.max_iterations);
     m_report.iterations = rep.iterations;
     m_report.relative_residual = (bn > 0.) ? rep.relative_residual * rn / bn : 0.;
     m_report.success = rep.converged;
-    Eigen::VectorXd g = g0 + x;
+    m_report.iteration_seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - t_iter).count();
+    Eigen::VectorXd g = g0 + Eigen::VectorXd(x.col(0));
     for(Eigen::Index i = 0; i < n; ++i)
       if(is_anchor[std::size_t(i)]) g[i] = fhat[i];
     return g;
   }
 
   SpMat m_L, m_Lt, m_Aupper;
-  SpMat m_P; // PCG_two_level: prolongation n x n_c
+  Sp_row_matrix m_Lr, m_Ltr; // row-major L and Lᵀ for the (parallel) products
+  Two_level_preconditioner m_two_level;
   std::vector<std::size_t> m_neighbors;
   std::size_t m_k = 0;
   Envelope_solver_options m_options;
@@ -474,12 +841,55 @@ private:
   Envelope_solve_report m_report;
 };
 
-/// Reconstruction (Eq. 11-12): factorises  LᵀL + τ² I  once; `solve(R)` returns U with
+/// How `Reconstruction_solver` solves its system.
+enum class Reconstruction_mode
+{
+  /// One Cholesky factorisation of LᵀL + τ² I in the constructor; solves are two
+  /// triangular solves (cheap, exact).  The default, as before.
+  Factorized,
+  /// PCG with the two-level preconditioner of `Envelope_strategy::PCG_two_level`
+  /// (coarse space over the graph of L); set up in the constructor (cheap).  The
+  /// factorisation is only made if the factorised path is asked for
+  /// (`solve_factorized()`, `factorize()`) or PCG fails with `factorized_fallback`.
+  Iterative
+};
+
+struct Reconstruction_solver_options
+{
+  Cholesky_ordering ordering = Cholesky_ordering::Automatic;
+  /// Iterative: PCG stops when ||b_c − A u_c|| <= tolerance ||b_c|| for every column c.
+  double tolerance = 1e-8;
+  int max_iterations = 1000;
+  /// Iterative: when PCG does not converge, factorise (once) and solve exactly.
+  bool factorized_fallback = true;
+  /// Parallel sparse products (TBB); results do not depend on the number of threads.
+  bool parallel = true;
+  int coarsening_hops = 1;
+  int prolongation_smoothing = 1;
+  bool multiplicative = true;
+  double jacobi_damping = 0.7;
+};
+
+/// What the last solve of a `Reconstruction_solver` did.
+struct Reconstruction_solve_report
+{
+  bool iterative = false;
+  int iterations = 0;           ///< largest PCG iteration count over the columns
+  double relative_residual = 0.;///< largest relative residual over the columns (PCG)
+  bool success = false;
+};
+
+/// Reconstruction (Eq. 11-12): solves
 ///   (LᵀL + τ² I) U = Lᵀ R
 /// for an n x r right-hand side R (r = 3 for point coordinates).  With
 /// R = diag(f') N − L P this gives the displacement U = P' − P minimising Eq. 11,
 /// which avoids cancellation for georeferenced coordinates; `solve_normal(B)` solves
 /// (LᵀL + τ² I) U = B for a caller-assembled right-hand side.
+///
+/// Factorized mode (the 2- and 3-argument constructors): LᵀL + τ² I is factorised in the
+/// constructor.  Iterative mode: see `Reconstruction_mode::Iterative`.  The solve
+/// functions are `const` but update internal workspace (and may factorise lazily): one
+/// object must not be used by several threads at the same time.
 class Reconstruction_solver
 {
 public:
@@ -487,31 +897,202 @@ public:
 
   Reconstruction_solver(const SpMat& L, double tau,
                         Cholesky_ordering ordering = Cholesky_ordering::Automatic)
-    : m_Lt(L.transpose()), m_cholesky(ordering)
+    : m_Lt(L.transpose()), m_tau2(tau * tau), m_cholesky(ordering)
+  {
+    if(L.rows() != L.cols())
+      throw std::invalid_argument("Reconstruction_solver: L must be square");
+    m_options.ordering = ordering;
+    m_Lt.makeCompressed();
+    factorize();
+  }
+
+  Reconstruction_solver(const SpMat& L, double tau, Reconstruction_mode mode,
+                        const Reconstruction_solver_options& options = Reconstruction_solver_options())
+    : m_Lt(L.transpose()), m_tau2(tau * tau), m_mode(mode), m_options(options),
+      m_cholesky(options.ordering)
   {
     if(L.rows() != L.cols())
       throw std::invalid_argument("Reconstruction_solver: L must be square");
     m_Lt.makeCompressed();
-    SpMat I(L.rows(), L.cols());
-    I.setIdentity();
-    SpMat M = SpMat(m_Lt * L + (tau * tau) * I).triangularView<Eigen::Upper>();
-    M.makeCompressed();
-    m_cholesky.compute(M);
+    if(mode == Reconstruction_mode::Factorized)
+      factorize();
+    else
+      setup_iterative(L);
   }
 
-  Eigen::MatrixXd solve(const Eigen::MatrixXd& rhs) const
+  /// U with (LᵀL + τ² I) U = Lᵀ R (Factorized: exact; Iterative: PCG to the tolerance
+  /// of the options, started from `initial_guess` (n x r) when given, e.g. the previous
+  /// displacement).
+  Eigen::MatrixXd solve(const Eigen::MatrixXd& rhs) const { return solve(rhs, nullptr); }
+
+  Eigen::MatrixXd solve(const Eigen::MatrixXd& rhs, const Eigen::MatrixXd* initial_guess) const
   {
-    return solve_normal(Eigen::MatrixXd(m_Lt * rhs));
+    if(m_mode == Reconstruction_mode::Iterative)
+      return solve_iterative(rhs, m_options.tolerance, initial_guess);
+    return solve_factorized(rhs);
   }
 
-  Eigen::MatrixXd solve_normal(const Eigen::MatrixXd& B) const { return m_cholesky.solve(B); }
+  /// (LᵀL + τ² I) U = B.
+  Eigen::MatrixXd solve_normal(const Eigen::MatrixXd& B) const
+  {
+    if(m_mode == Reconstruction_mode::Iterative)
+      return solve_normal_iterative(B, m_options.tolerance, nullptr);
+    return solve_normal_factorized(B);
+  }
 
-  Eigen::ComputationInfo info() const { return m_cholesky.info(); }
+  /// PCG whatever the mode (the preconditioner is built on first use).
+  Eigen::MatrixXd solve_iterative(const Eigen::MatrixXd& rhs, double tolerance,
+                                  const Eigen::MatrixXd* initial_guess = nullptr) const
+  {
+    if(!setup_iterative_lazily() || rhs.rows() != m_Lt.cols()) {
+      m_report = Reconstruction_solve_report();
+      return Eigen::MatrixXd();
+    }
+    Row_block R = rhs, B;
+    sparse_times_block(m_Ltr, R, B, m_options.parallel);
+    return solve_block(B, tolerance, initial_guess);
+  }
+
+  Eigen::MatrixXd solve_normal_iterative(const Eigen::MatrixXd& B, double tolerance,
+                                         const Eigen::MatrixXd* initial_guess = nullptr) const
+  {
+    if(!setup_iterative_lazily() || B.rows() != m_Lt.cols()) {
+      m_report = Reconstruction_solve_report();
+      return Eigen::MatrixXd();
+    }
+    return solve_block(Row_block(B), tolerance, initial_guess);
+  }
+
+  /// Exact solve whatever the mode (factorises on first use).
+  Eigen::MatrixXd solve_factorized(const Eigen::MatrixXd& rhs) const
+  {
+    return solve_normal_factorized(Eigen::MatrixXd(m_Lt * rhs));
+  }
+
+  Eigen::MatrixXd solve_normal_factorized(const Eigen::MatrixXd& B) const
+  {
+    m_report = Reconstruction_solve_report();
+    if(!factorize()) return Eigen::MatrixXd();
+    Eigen::MatrixXd X = m_cholesky.solve(B);
+    m_report.success = X.size() > 0;
+    return X;
+  }
+
+  /// Makes the factorisation of LᵀL + τ² I now (no-op if done); false on failure.
+  bool factorize() const
+  {
+    if(m_factorization_tried) return m_cholesky.factorized();
+    m_factorization_tried = true;
+    SpMat Lc = m_Lt.transpose();
+    SpMat I(Lc.rows(), Lc.cols());
+    I.setIdentity();
+    SpMat M = SpMat(m_Lt * Lc + m_tau2 * I).triangularView<Eigen::Upper>();
+    M.makeCompressed();
+    return m_cholesky.compute(M);
+  }
+
+  bool is_factorized() const { return m_cholesky.factorized(); }
+  Reconstruction_mode mode() const { return m_mode; }
+  const Reconstruction_solver_options& options() const { return m_options; }
+  const Reconstruction_solve_report& last_report() const { return m_report; }
+  /// Iterative: number of coarse unknowns of the preconditioner.
+  Eigen::Index coarse_size() const { return m_two_level ? m_two_level->coarse_size() : 0; }
+
+  /// Factorized: the factorisation's status.  Iterative: Success if the preconditioner
+  /// was set up (or, once made, the factorisation's status).
+  Eigen::ComputationInfo info() const
+  {
+    if(m_mode == Reconstruction_mode::Iterative && !m_factorization_tried)
+      return (m_two_level && m_two_level_ok) ? Eigen::Success : Eigen::NumericalIssue;
+    return m_cholesky.info();
+  }
   const Sparse_cholesky& cholesky() const { return m_cholesky; }
 
 private:
+  bool setup_iterative_lazily() const
+  {
+    if(!m_two_level) setup_iterative(SpMat(m_Lt.transpose()));
+    return m_two_level_ok;
+  }
+
+  void setup_iterative(const SpMat& L) const
+  {
+    const Eigen::Index n = L.rows();
+    m_Lr = Sp_row_matrix(L);
+    m_Ltr = Sp_row_matrix(m_Lt);
+    m_Lr.makeCompressed();
+    m_Ltr.makeCompressed();
+    m_diag = Eigen::VectorXd::Zero(n); // diag(LᵀL) + τ²
+    for(Eigen::Index j = 0; j < n; ++j)
+      for(Sp_row_matrix::InnerIterator it(m_Ltr, j); it; ++it) m_diag[j] += it.value() * it.value();
+    m_diag.array() += m_tau2;
+    m_shift = Eigen::VectorXd::Constant(n, m_tau2);
+    // aggregation graph: the off-diagonal pattern of the rows of L (the kNN graph)
+    std::vector<std::size_t> ptr(std::size_t(n) + 1, 0), adj;
+    adj.reserve(std::size_t(m_Lr.nonZeros()));
+    for(Eigen::Index i = 0; i < n; ++i) {
+      for(Sp_row_matrix::InnerIterator it(m_Lr, i); it; ++it)
+        if(it.col() != i) adj.push_back(std::size_t(it.col()));
+      ptr[std::size_t(i) + 1] = adj.size();
+    }
+    Two_level_settings s;
+    s.coarsening_hops = m_options.coarsening_hops;
+    s.prolongation_smoothing = m_options.prolongation_smoothing;
+    s.multiplicative = m_options.multiplicative;
+    s.jacobi_damping = m_options.jacobi_damping;
+    s.parallel = m_options.parallel;
+    m_two_level.reset(new Two_level_preconditioner());
+    m_two_level_ok = m_two_level->build(L, ptr, adj, s) && m_two_level->set_shift(m_tau2);
+  }
+
+  Eigen::MatrixXd solve_block(const Row_block& B, double tolerance,
+                              const Eigen::MatrixXd* initial_guess) const
+  {
+    const Eigen::Index n = B.rows();
+    const bool par = m_options.parallel;
+    Row_block tmp;
+    auto apply_A = [&](const Row_block& v, Row_block& out) {
+      tmp.resize(v.rows(), v.cols());
+      sparse_times_block(m_Lr, v, tmp, par);
+      sparse_times_block(m_Ltr, tmp, out, par, m_shift.data(), nullptr, &v);
+    };
+    const Eigen::VectorXd inv_diag = m_diag.cwiseInverse();
+    auto apply_P = [&](const Row_block& r, Row_block& out) {
+      m_two_level->apply(r, out, apply_A, inv_diag, nullptr);
+    };
+    Row_block X;
+    if(initial_guess != nullptr && initial_guess->rows() == n && initial_guess->cols() == B.cols())
+      X = *initial_guess;
+    else
+      X = Row_block::Zero(n, B.cols());
+    const PCG_report rep = block_conjugate_gradient(apply_A, apply_P, B, X, tolerance,
+                                                    m_options.max_iterations);
+    m_report = Reconstruction_solve_report();
+    m_report.iterative = true;
+    m_report.iterations = rep.iterations;
+    m_report.relative_residual = rep.relative_residual;
+    m_report.success = rep.converged;
+    if(!rep.converged && m_options.factorized_fallback) {
+      const int its = rep.iterations;
+      Eigen::MatrixXd U = solve_normal_factorized(Eigen::MatrixXd(B));
+      m_report.iterations = its;
+      return U;
+    }
+    return Eigen::MatrixXd(X);
+  }
+
   SpMat m_Lt;
-  Sparse_cholesky m_cholesky;
+  double m_tau2 = 0.;
+  Reconstruction_mode m_mode = Reconstruction_mode::Factorized;
+  Reconstruction_solver_options m_options;
+  mutable Sparse_cholesky m_cholesky;
+  mutable bool m_factorization_tried = false;
+  // iterative path
+  mutable Sp_row_matrix m_Lr, m_Ltr;
+  mutable Eigen::VectorXd m_diag, m_shift;
+  mutable std::unique_ptr<Two_level_preconditioner> m_two_level;
+  mutable bool m_two_level_ok = false;
+  mutable Reconstruction_solve_report m_report;
 };
 
 /// \endcond
