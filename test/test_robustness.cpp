@@ -187,7 +187,7 @@ static void test_named_parameter_orders()
     EMD::parameters::structure_measure_map(CGAL::make_property_map(ddef)).point_map(c.point_map()));
   check(max_abs_difference(d1, d3) == 0, "theta read the same in both orders",
         max_abs_difference(d1, d3));
-  check(max_abs_difference(d2, ddef) == 0, "geom_traits accepted, defaults kept");
+  check(max_abs_difference(d2, ddef) == 0, "a chain with geom_traits gives the default result");
   check(max_abs_difference(d1, ddef) > 1e-3, "theta = 0.2 differs from the default (it is read)",
         max_abs_difference(d1, ddef));
 }

@@ -7,6 +7,7 @@
 #define CGAL_EMD_DETECT_FEATURE_POINTS_H
 
 #include <CGAL/Point_set_EMD_3/Point_set_mode_decomposition.h>
+#include <CGAL/Point_set_EMD_3/internal/named_parameters.h>
 
 #include <CGAL/Named_function_parameters.h>
 
@@ -84,12 +85,10 @@ bool emd_detect_feature_points(const PointRange& points, unsigned int k, OutputI
   namespace EMD = Point_set_EMD_3;
   using CGAL::parameters::choose_parameter;
   using CGAL::parameters::get_parameter;
-  const std::size_t d =
-    std::size_t(choose_parameter(get_parameter(np, EMD::internal_np::number_of_imfs), 10));
-  const std::size_t t =
-    std::size_t(choose_parameter(get_parameter(np, EMD::internal_np::feature_threshold), 4));
-  if (t == 0 || t > d)
-    throw EMD::Invalid_input("feature_threshold must be in [1, number_of_imfs]");
+  const std::size_t d = EMD::internal::count_parameter(
+    np, EMD::internal_np::number_of_imfs, "number_of_imfs", 10, 1, 1000);
+  const std::size_t t = EMD::internal::count_parameter(
+    np, EMD::internal_np::feature_threshold, "feature_threshold", 4, 1, d);
 
   EMD::Point_set_mode_decomposition<ConcurrencyTag> decomposition;
   if (!decomposition.compute(points, k, EMD::parameters::number_of_imfs(d, np)))

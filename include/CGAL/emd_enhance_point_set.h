@@ -7,6 +7,7 @@
 #define CGAL_EMD_ENHANCE_POINT_SET_H
 
 #include <CGAL/Point_set_EMD_3/Point_set_mode_decomposition.h>
+#include <CGAL/Point_set_EMD_3/internal/named_parameters.h>
 #include <CGAL/Point_set_EMD_3/internal/write_points.h>
 
 #include <CGAL/Named_function_parameters.h>
@@ -67,15 +68,21 @@ bool emd_enhance_point_set(PointRange& points, unsigned int k, const NamedParame
       throw EMD::Invalid_input("a scaling coefficient is not finite");
   const auto point_map = NP_helper::get_point_map(points, np);
 
+  // The decomposition reports the first 80 % of the progress, the reconstruction the rest.
+  const std::function<bool(double)> callback = EMD::internal::callback_parameter(np);
+  std::function<bool(double)> scaled;
+  if (callback)
+    scaled = [&callback](double x) { return callback(0.8 * x); };
+  const std::size_t d = EMD::internal::count_parameter(
+    np, EMD::internal_np::number_of_imfs, "number_of_imfs", phi.size(), 1, 1000);
   EMD::Point_set_mode_decomposition<ConcurrencyTag> decomposition;
-  const bool done =
-    CGAL::parameters::is_default_parameter<NamedParameters, EMD::internal_np::number_of_imfs_t>::value
-      ? decomposition.compute(points, k, EMD::parameters::number_of_imfs(phi.size(), np))
-      : decomposition.compute(points, k, np);
-  if (!done)
+  if (!decomposition.compute(points, k, EMD::parameters::number_of_imfs(d, np).callback(scaled)))
     return false;
-  EMD::internal::write_positions(points, point_map,
-                                 decomposition.reconstruct(decomposition.synthesize(phi)));
+  const std::vector<Eigen::Vector3d> positions =
+    decomposition.reconstruct(decomposition.synthesize(phi));
+  if (callback && !callback(1.0))
+    return false;
+  EMD::internal::write_positions(points, point_map, positions);
   return true;
 }
 

@@ -84,10 +84,8 @@ bool emd_smooth_point_set(PointRange& points, unsigned int k,
   typedef typename NP_helper::Point_map Point_map;
   typedef typename boost::property_traits<Point_map>::value_type Point;
   const Point_map point_map = NP_helper::get_point_map(points, np);
-  const std::size_t passes =
-    std::size_t(choose_parameter(get_parameter(np, EMD::internal_np::number_of_passes), 3));
-  if (passes < 1)
-    throw EMD::Invalid_input("number_of_passes must be at least 1");
+  const std::size_t passes = EMD::internal::count_parameter(
+    np, EMD::internal_np::number_of_passes, "number_of_passes", 3, 1, 100);
 
   // Every pass works on a copy; the user's points are written once, at the end.
   std::vector<Point> current;
@@ -100,7 +98,8 @@ bool emd_smooth_point_set(PointRange& points, unsigned int k,
 
   const std::function<bool(double)> callback =
     choose_parameter(get_parameter(np, CGAL::internal_np::callback), std::function<bool(double)>());
-  const unsigned int imfs = choose_parameter(get_parameter(np, EMD::internal_np::number_of_imfs), 3u);
+  const std::size_t imfs = EMD::internal::count_parameter(
+    np, EMD::internal_np::number_of_imfs, "number_of_imfs", 3, 1, 1000);
   const double tau = choose_parameter(get_parameter(np, EMD::internal_np::tau), 0.5);
   const double gamma = choose_parameter(get_parameter(np, EMD::internal_np::gamma), 3.0);
 
@@ -113,10 +112,11 @@ bool emd_smooth_point_set(PointRange& points, unsigned int k,
 
   auto run_passes = [&](const auto& base_np) {
     for (std::size_t pass = 0; pass < passes; ++pass) {
+      // The decomposition reports the first 80 % of a pass, the reconstruction the rest.
       std::function<bool(double)> pass_callback;
       if (callback)
         pass_callback = [&callback, pass, passes](double x) {
-          return callback((double(pass) + x) / double(passes));
+          return callback((double(pass) + 0.8 * x) / double(passes));
         };
       EMD::Point_set_mode_decomposition<ConcurrencyTag> decomposition;
       const bool done = decomposition.compute(indices, k,
@@ -130,6 +130,8 @@ bool emd_smooth_point_set(PointRange& points, unsigned int k,
           throw EMD::Numerical_failure("a reconstructed position is not finite");
         current[i] = Point(p[i].x(), p[i].y(), p[i].z());
       }
+      if (callback && !callback(double(pass + 1) / double(passes)))
+        return false;
     }
     return true;
   };

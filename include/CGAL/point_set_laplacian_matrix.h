@@ -102,7 +102,9 @@ std::vector<double> read_structure_measure(const PointRange& points, DMap d_map)
        \cgalParamDefault{none}
      \cgalParamNEnd
      \cgalParamNBegin{geom_traits}
-       \cgalParamDescription{an instance of a geometric traits class}
+       \cgalParamDescription{an instance of a geometric traits class; it determines the point
+                             type read through `point_map`. The computations themselves are made
+                             in double precision whatever the kernel.}
        \cgalParamType{a model of `Kernel`}
        \cgalParamDefault{a kernel deduced from the point type with `CGAL::Kernel_traits`}
      \cgalParamNEnd

@@ -100,6 +100,24 @@ inline Eigen::VectorXd shock_filter_mean(const Eigen::VectorXd& upper, const Eig
   return m;
 }
 
+/// `passes` rounds of averaging `values` over each point and its k neighbours.
+inline std::vector<double> neighborhood_average(const Neighborhood& nb, std::vector<double> values,
+                                                std::size_t passes)
+{
+  std::vector<double> next(values.size());
+  for (std::size_t it = 0; it < passes; ++it) {
+    for (std::size_t i = 0; i < values.size(); ++i) {
+      double sum = values[i];
+      const std::size_t* nbr = nb.neighbors(i);
+      for (std::size_t a = 0; a < nb.k; ++a)
+        sum += values[nbr[a]];
+      next[i] = sum / double(nb.k + 1);
+    }
+    values.swap(next);
+  }
+  return values;
+}
+
 /// The structure measure as it enters the shock filter (Eq. 20) - a departure
 /// from Eq. 20, which uses D of Eq. 16 directly. On noisy input D has a noise
 /// floor on smooth regions (measured on a cube with Gaussian noise, k = 15: median
@@ -111,7 +129,11 @@ inline Eigen::VectorXd shock_filter_mean(const Eigen::VectorXd& upper, const Eig
 /// `smoothing_passes` times (as the sign of Eq. 20 is taken on over-smoothed
 /// data), then (2) subtract `floor_factor` times the median of the averaged D (the
 /// typical value on the smooth part of the surface), rescale to [0, 1] and clamp
-/// at 0: D' = max(0, D̄ - c·med D̄) / (1 - c·med D̄). Everything is relative, so
+/// at 0: D' = max(0, D̄ - c·med D̄) / (1 - c·med D̄), with c·med D̄ capped at 0.9.
+/// Note that our D (Eq. 16 halved, see `structure_measure_at()`) is about 1/2 on a
+/// right-angled edge in theory and 0.1-0.2 measured, so (1 ± D')/2 stays near 1/2
+/// on edges: the limit of Eq. 22 (m = u or l) is approached only at corners, and
+/// the shock filter acts as a mild bias towards the feature side. Everything is relative, so
 /// the result is independent of the unit of length. Measured (emd_smooth_point_set
 /// defaults, noisy cube, band of 2 h around the edges, RMS / h): σ = 1 h 0.503
 /// with D', 0.516 with D; σ = 0.5 h 0.258 with D', 0.252 with D.
@@ -119,17 +141,7 @@ inline std::vector<double> shock_structure_measure(const Neighborhood& nb, const
                                                    std::size_t smoothing_passes = 2,
                                                    double floor_factor = 1.5)
 {
-  std::vector<double> s = D, next(D.size());
-  for (std::size_t it = 0; it < smoothing_passes; ++it) {
-    for (std::size_t i = 0; i < s.size(); ++i) {
-      double sum = s[i];
-      const std::size_t* nbr = nb.neighbors(i);
-      for (std::size_t a = 0; a < nb.k; ++a)
-        sum += s[nbr[a]];
-      next[i] = sum / double(nb.k + 1);
-    }
-    s.swap(next);
-  }
+  std::vector<double> s = neighborhood_average(nb, D, smoothing_passes);
   if (s.empty())
     return s;
   std::vector<double> sorted = s;
@@ -146,17 +158,7 @@ inline std::vector<double> shock_structure_measure(const Neighborhood& nb, const
 inline std::vector<double> smoothed_sign(const Neighborhood& nb, const std::vector<double>& f,
                                          std::size_t iterations)
 {
-  std::vector<double> s = f, next(f.size());
-  for (std::size_t it = 0; it < iterations; ++it) {
-    for (std::size_t i = 0; i < s.size(); ++i) {
-      double sum = s[i];
-      const std::size_t* nbr = nb.neighbors(i);
-      for (std::size_t a = 0; a < nb.k; ++a)
-        sum += s[nbr[a]];
-      next[i] = sum / double(nb.k + 1);
-    }
-    s.swap(next);
-  }
+  std::vector<double> s = neighborhood_average(nb, f, iterations);
   for (double& x : s)
     x = (x > 0) ? 1.0 : (x < 0 ? -1.0 : 0.0);
   return s;
@@ -185,7 +187,8 @@ struct Decomposition_result
 /// isotropic one for Algorithm 1, the feature-aware one of Eq. 17 for Algorithm 2).
 /// `mu_scale` turns the scale-free μ into the weight of Eq. 18 (the mean |L_ii|).
 /// Returns false if cancelled.
-inline bool decompose_signal(const Neighborhood& nb, const Eigen::SparseMatrix<double>& L_envelope,
+template <typename ConcurrencyTag>
+bool decompose_signal(const Neighborhood& nb, const Eigen::SparseMatrix<double>& L_envelope,
                              const std::vector<double>& f, const std::vector<double>& D,
                              const std::vector<double>& sign, const Decomposition_settings& settings,
                              double mu_scale, Decomposition_result& result, Progress& progress,
@@ -193,6 +196,7 @@ inline bool decompose_signal(const Neighborhood& nb, const Eigen::SparseMatrix<d
 {
   Envelope_solver_options options;
   options.tolerance = settings.solver_tolerance;
+  options.parallel = is_parallel<ConcurrencyTag>;
   Envelope_solver solver(L_envelope, nb.index, options);
   const bool feature_aware = settings.algorithm == Decomposition_algorithm::FEATURE_PRESERVING_EMD;
   const double m = feature_aware ? settings.mu * mu_scale : 0.0;
@@ -243,7 +247,8 @@ inline bool decompose_signal(const Neighborhood& nb, const Eigen::SparseMatrix<d
       return false;
   }
   result.residue = r;
-  return true;
+  progress.enter_stage(from, to);
+  return progress.report(1.0); // also when the decomposition stopped early
 }
 
 } // namespace internal

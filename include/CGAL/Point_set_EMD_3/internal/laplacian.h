@@ -3,8 +3,9 @@
 // The point-set Laplacian of Section 3.2 (Eq. 4 and 8) and its feature-aware
 // variant of Section 4.2.1 (Eq. 17).
 //
-// Row i of L:  L_ij = W_ij for the k neighbours j of i,  L_ii = -sum_j W_ij,
-// so that (L f)_i = sum_j W_ij (f_j - f_i) approximates the Laplace-Beltrami
+// Row i of L:  L_ij = W_ij for the k neighbours j of i,  L_ii = -sum_j W_ij
+// (Eq. 8 writes L_ii = w_ii A_i - sum_j w_ij A_j; with the sum over j != i, as
+// here, every row sums to zero and L annihilates constants), so that (L f)_i = sum_j W_ij (f_j - f_i) approximates the Laplace-Beltrami
 // operator (L applied to x^2 + y^2 on a plane gives 4, L z on the unit sphere -2z).
 //
 // W_ij starts as the paper's weight, the Gaussian of Eq. 4 (times the structure
@@ -221,7 +222,6 @@ inline void laplacian_row_weights(const Local_points& cloud, const Neighborhood&
   const double* d2 = nb.squared_distances(i);
   w.resize(k);
   std::vector<Vec2> t(k);
-  const double gauss_norm = 1.0 / (4.0 * CGAL_PI * alpha * alpha);
   double beta2 = 0;
   if (!D.empty()) {
     const double beta = local_structure_deviation(nb, D, i);
@@ -229,7 +229,9 @@ inline void laplacian_row_weights(const Local_points& cloud, const Neighborhood&
   }
   for (std::size_t a = 0; a < k; ++a) {
     const std::size_t j = nbr[a];
-    double wij = gauss_norm * std::exp(-d2[a] / (4.0 * alpha));       // Eq. 4
+    // Eq. 4 without its factor 1 / (4 π α²), which the moment correction cancels
+    // and which over- or underflows for extreme coordinate scales.
+    double wij = std::exp(-0.25 * (d2[a] / alpha));                   // Eq. 4
     if (!D.empty() && beta2 > 0) {
       const double dD = D[i] - D[j];
       wij *= std::exp(-dD * dD / (2.0 * beta2));                      // Eq. 17

@@ -78,19 +78,18 @@ inline double structure_measure_at(const Local_points& cloud, const Neighborhood
                                    const std::vector<Local_frame>& frames, std::size_t i,
                                    double theta)
 {
-  const double inv_theta2 = 1.0 / (theta * theta);
   Eigen::Matrix3d T = frames[i].normal * frames[i].normal.transpose();
   const std::size_t* nbr = nb.neighbors(i);
   const double* d2 = nb.squared_distances(i);
   for (std::size_t a = 0; a < nb.k; ++a) {
-    const double mu = std::exp(-d2[a] * inv_theta2);                 // Eq. 14
+    const double mu = std::exp(-(d2[a] / theta) / theta);            // Eq. 14
     const Vec3& n = frames[nbr[a]].normal;
     T.noalias() += mu * (n * n.transpose());                         // Eq. 13
   }
   Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig(T, Eigen::EigenvaluesOnly); // Eq. 15
   const Vec3 l = eig.eigenvalues().cwiseMax(0.0); // ascending: l(2) = λ1
   const double D = (l(1) + l(0)) / (2.0 * l(2));                     // Eq. 16, in [0, 1]
-  return std::clamp(D, 0.0, 1.0);
+  return std::isfinite(D) ? std::clamp(D, 0.0, 1.0) : 0.0;
 }
 
 template <typename ConcurrencyTag>

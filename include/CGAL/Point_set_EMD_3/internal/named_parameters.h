@@ -9,7 +9,9 @@
 
 #include <CGAL/Named_function_parameters.h>
 
+#include <cmath>
 #include <functional>
+#include <sstream>
 
 namespace CGAL {
 namespace Point_set_EMD_3 {
@@ -28,6 +30,29 @@ double optional_positive_parameter(const NamedParameters& np, TagType tag, const
     check_positive_parameter(value, name);
     return value;
   }
+}
+
+/// A count parameter (a number of IMFs, iterations, passes...): its value, or
+/// `default_value` when not given, checked to be a whole number in
+/// [minimum, maximum] before any conversion to an unsigned type (a negative int
+/// must not become 2^64). Throws `Invalid_input`.
+template <typename TagType, typename NamedParameters>
+std::size_t count_parameter(const NamedParameters& np, TagType tag, const char* name,
+                            std::size_t default_value, std::size_t minimum, std::size_t maximum)
+{
+  double value = double(default_value);
+  if constexpr (!CGAL::parameters::is_default_parameter<NamedParameters, TagType>::value)
+    value = double(CGAL::parameters::get_parameter(np, tag));
+  else
+    (void)np, (void)tag;
+  if (!(std::isfinite(value) && value == std::floor(value) && value >= double(minimum) &&
+        value <= double(maximum))) {
+    std::ostringstream os;
+    os << "parameter " << name << " = " << value << " must be a whole number in [" << minimum
+       << ", " << maximum << "]";
+    throw Invalid_input(os.str());
+  }
+  return std::size_t(value);
 }
 
 /// CGAL's `callback` named parameter, or an empty function.

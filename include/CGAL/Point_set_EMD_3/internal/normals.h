@@ -14,6 +14,7 @@
 #include <CGAL/mst_orient_normals.h>
 #include <CGAL/property_map.h>
 
+#include <algorithm>
 #include <cmath>
 #include <sstream>
 #include <tuple>
@@ -65,8 +66,22 @@ std::vector<Vec3> estimate_oriented_normals(const Local_points& cloud, unsigned 
   const auto normal_map = CGAL::Nth_of_tuple_property_map<1, Item>();
   CGAL::jet_estimate_normals<ConcurrencyTag>(
     items, k, CGAL::parameters::point_map(point_map).normal_map(normal_map));
-  CGAL::mst_orient_normals(items, k,
-                           CGAL::parameters::point_map(point_map).normal_map(normal_map));
+  // The spanning tree orients the component of the neighbour graph that holds the
+  // highest point and moves the points it could not reach to the end; orient each
+  // further component from its own highest point.
+  auto first = items.begin();
+  while (first != items.end()) {
+    std::vector<Item> rest(first, items.end());
+    if (rest.size() <= k)
+      break; // too small to orient: keep the jet orientation
+    const auto unoriented = CGAL::mst_orient_normals(
+      rest, k, CGAL::parameters::point_map(point_map).normal_map(normal_map));
+    const std::size_t oriented = std::size_t(unoriented - rest.begin());
+    std::copy(rest.begin(), rest.end(), first);
+    if (oriented == 0)
+      break;
+    first += std::ptrdiff_t(oriented);
+  }
   std::vector<Vec3> normals(cloud.size(), Vec3::UnitZ());
   for (const Item& it : items) {
     const K::Vector_3& v = std::get<1>(it);

@@ -89,7 +89,7 @@ inline void check_point_set(const Local_points& cloud, unsigned int k)
   if (cloud.size() < std::size_t(k) + 1) {
     std::ostringstream os;
     os << "only " << cloud.size() << " points for k = " << k
-       << " neighbours: at least k + 1 = " << (k + 1) << " points are needed";
+       << " neighbours: at least k + 1 = " << (std::size_t(k) + 1) << " points are needed";
     throw Invalid_input(os.str());
   }
   bool identical = true;
