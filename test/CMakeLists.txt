@@ -30,6 +30,7 @@ set_tests_properties(parallel_tag_without_tbb_is_rejected PROPERTIES
 point_set_emd_3_add_test(test_decomposition)
 point_set_emd_3_add_test(test_applications)
 point_set_emd_3_add_test(test_denoising)
+point_set_emd_3_add_test(test_solvers)
 # --- install / find_package consumer test
 add_test(NAME install_consumer
   COMMAND ${CMAKE_COMMAND} -DBUILD_DIR=${CMAKE_BINARY_DIR} -DSOURCE_DIR=${PROJECT_SOURCE_DIR}

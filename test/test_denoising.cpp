@@ -17,6 +17,11 @@ using namespace EMD_test;
 namespace EMD = CGAL::Point_set_EMD_3;
 
 static const unsigned int k = 15;
+#ifdef CGAL_LINKED_WITH_TBB
+typedef CGAL::Parallel_tag Tag;
+#else
+typedef CGAL::Sequential_tag Tag;
+#endif
 
 struct Shape
 {
@@ -31,9 +36,9 @@ static void compare(const Shape& shape, double sigma_in_h, bool has_features)
   std::vector<Point_with_normal> noisy = shape.clean;
   add_gaussian_noise(noisy, sigma_in_h * h, 13);
   Indexed_cloud jet(noisy), alg2(noisy), alg1(noisy);
-  CGAL::jet_smooth_point_set<CGAL::Parallel_tag>(jet.indices, k,
+  CGAL::jet_smooth_point_set<Tag>(jet.indices, k,
     CGAL::parameters::point_map(jet.point_map()));
-  CGAL::emd_smooth_point_set<CGAL::Parallel_tag>(alg2.indices, k,
+  CGAL::emd_smooth_point_set<Tag>(alg2.indices, k,
     CGAL::parameters::point_map(alg2.point_map()));
   const auto report = [&](const std::vector<Point>& p) {
     return rms_distance_report(shape.clean, p, shape.surface, shape.features, 2 * h);
@@ -47,7 +52,7 @@ static void compare(const Shape& shape, double sigma_in_h, bool has_features)
     check(r2.all <= 1.1 * rj.all, "  within 10 % of jet overall (emd / jet)", r2.all / rj.all);
     return;
   }
-  CGAL::emd_smooth_point_set<CGAL::Parallel_tag>(alg1.indices, k,
+  CGAL::emd_smooth_point_set<Tag>(alg1.indices, k,
     EMD::parameters::decomposition_algorithm(EMD::Decomposition_algorithm::MESH_FREE_EMD,
                                              CGAL::parameters::point_map(alg1.point_map())));
   const Rms_report r1 = report(alg1.points);

@@ -237,7 +237,7 @@ static void test_sequential_equals_parallel()
   CGAL::compute_laplacian_signal<CGAL::Parallel_tag>(c.indices, k,
     EMD::parameters::signal_map(CGAL::make_property_map(fp)).point_map(c.point_map()));
   const double df = max_abs_difference(fs, fp) / max_abs(fs);
-  check(df < 1e-12, "signal identical (jet normals may differ in the last bits)", df);
+  check(df == 0, "signal identical", df);
 #else
   check(false, "TBB is not available: Parallel_tag cannot be tested");
 #endif

@@ -1,0 +1,128 @@
+// SPDX-License-Identifier: GPL-3.0-or-later
+//
+// The fast solvers against exact ones, and the decomposition and smoothing under
+// change of scale and origin and under Sequential_tag / Parallel_tag:
+// - envelopes (Eq. 9 and 18-19) by two-level PCG against the exact direct solve,
+//   documented tolerance: relative 2-norm difference <= 1e-6;
+// - reconstruction (Eq. 12) by warm-started PCG against the factorised solve,
+//   documented tolerance: relative difference <= 1e-6, and a displacement
+//   difference below 1e-6 h.
+
+#include "EMD_test_util.h"
+
+#include <CGAL/Point_set_EMD_3/Point_set_mode_decomposition.h>
+#include <CGAL/Point_set_EMD_3/internal/decomposition.h>
+#include <CGAL/Point_set_EMD_3/internal/envelope_solver.h>
+#include <CGAL/emd_smooth_point_set.h>
+#include <CGAL/point_set_laplacian_matrix.h>
+
+using namespace EMD_test;
+namespace EMD = CGAL::Point_set_EMD_3;
+namespace EI = CGAL::Point_set_EMD_3::internal;
+
+static const unsigned int k = 15;
+
+static void test_envelope_and_reconstruction_accuracy()
+{
+  std::cout << "Fast solvers against exact solves" << std::endl;
+  std::vector<Point_with_normal> pwn = sample_torus(1.0, 0.4, 0.03);
+  add_gaussian_noise(pwn, 0.005, 3);
+  Indexed_cloud c(pwn);
+  EMD::Point_set_mode_decomposition<CGAL::Sequential_tag> d;
+  d.compute(c.indices, k, EMD::parameters::number_of_imfs(1, CGAL::parameters::point_map(c.point_map())));
+  const std::size_t n = c.size();
+  const Eigen::SparseMatrix<double> L = CGAL::point_set_laplacian_matrix<CGAL::Sequential_tag>(
+    c.indices, k, CGAL::parameters::point_map(c.point_map()));
+  EI::Neighborhood nb;
+  nb.k = k;
+  for (std::size_t i = 0; i < n; ++i)
+    for (std::size_t j : d.neighbors(i)) {
+      nb.index.push_back(j);
+      nb.squared_distance.push_back(0.0);
+    }
+  const Eigen::VectorXd f = Eigen::Map<const Eigen::VectorXd>(d.signal().data(), Eigen::Index(n));
+  std::vector<std::size_t> maxima, minima;
+  EI::find_extrema(nb, f, maxima, minima);
+  std::cout << "    " << n << " points, " << maxima.size() << " maxima, " << minima.size()
+            << " minima" << std::endl;
+
+  EI::Envelope_solver_options exact_options, fast_options;
+  exact_options.strategy = EI::Envelope_strategy::Direct;
+  fast_options.tolerance = 1e-8;
+  EI::Envelope_solver exact(L, nb.index, exact_options), fast(L, nb.index, fast_options);
+  double mean_diag = 0;
+  for (Eigen::Index i = 0; i < L.rows(); ++i)
+    mean_diag += std::abs(L.coeff(i, i));
+  mean_diag /= double(n);
+  for (double m : {0.0, 0.1 * mean_diag}) {
+    const Eigen::VectorXd ge = exact.interpolate(maxima, f, m), gf = fast.interpolate(maxima, f, m);
+    const double rel = (ge - gf).norm() / ge.norm();
+    bool anchors_exact = true;
+    for (std::size_t a : maxima)
+      anchors_exact = anchors_exact && gf[Eigen::Index(a)] == f[Eigen::Index(a)];
+    check(rel < 1e-6, m == 0 ? "Eq. 9 envelope: PCG vs direct (rel. 2-norm)"
+                             : "Eq. 18-19 envelope: PCG vs direct (rel. 2-norm)", rel);
+    check(anchors_exact, "  anchors interpolated exactly");
+  }
+
+  const double tau = 0.1 * mean_diag;
+  EI::Reconstruction_solver iterative(L, tau, EI::Reconstruction_mode::Iterative);
+  EI::Reconstruction_solver factorised(L, tau);
+  Eigen::MatrixXd rhs(Eigen::Index(n), 3);
+  for (std::size_t i = 0; i < n; ++i)
+    for (int a = 0; a < 3; ++a)
+      rhs(Eigen::Index(i), a) = std::sin(3.0 * double(i % 97) + a) * mean_diag * 1e-3;
+  const Eigen::MatrixXd Ue = factorised.solve(rhs), Ui = iterative.solve(rhs, nullptr);
+  const double rel = (Ue - Ui).norm() / Ue.norm();
+  check(rel < 1e-6, "Eq. 12: PCG vs factorised (rel.)", rel);
+  const Eigen::MatrixXd Uw = iterative.solve(1.5 * rhs, &Ui);
+  const double relw = (Uw - factorised.solve(1.5 * rhs)).norm() / Uw.norm();
+  check(relw < 1e-6, "Eq. 12: warm-started re-solve vs factorised (rel.)", relw);
+}
+
+static std::vector<Point> smoothed(std::vector<Point_with_normal> pwn, bool parallel)
+{
+  Indexed_cloud c(pwn);
+#ifdef CGAL_LINKED_WITH_TBB
+  if (parallel)
+    CGAL::emd_smooth_point_set<CGAL::Parallel_tag>(c.indices, k, CGAL::parameters::point_map(c.point_map()));
+  else
+#endif
+    CGAL::emd_smooth_point_set<CGAL::Sequential_tag>(c.indices, k, CGAL::parameters::point_map(c.point_map()));
+  (void)parallel;
+  return c.points;
+}
+
+static void test_smoothing_invariance_and_tags()
+{
+  std::cout << "emd_smooth_point_set: scale, origin and concurrency tag" << std::endl;
+  const double side = 1.0, h = cube_grid_spacing(side, 0.04);
+  std::vector<Point_with_normal> pwn = sample_cube(side, 0.04);
+  add_gaussian_noise(pwn, 0.5 * h, 23);
+  const double s = 1000.0;
+  std::vector<Point_with_normal> moved = pwn;
+  for (auto& p : moved)
+    p.first = Point(s * p.first.x() + 5e6, s * p.first.y() + 5e6, s * p.first.z());
+  const std::vector<Point> a = smoothed(pwn, false), b = smoothed(moved, false);
+  double worst = 0;
+  for (std::size_t i = 0; i < a.size(); ++i) {
+    const Point back((b[i].x() - 5e6) / s, (b[i].y() - 5e6) / s, b[i].z() / s);
+    worst = std::max(worst, std::sqrt(CGAL::squared_distance(a[i], back)));
+  }
+  check(worst < 1e-6 * h, "x1000 and +(5e6, 5e6, 0): same result, scaled and moved (max / h)",
+        worst / h);
+#ifdef CGAL_LINKED_WITH_TBB
+  const std::vector<Point> p = smoothed(pwn, true);
+  double diff = 0;
+  for (std::size_t i = 0; i < a.size(); ++i)
+    diff = std::max(diff, std::sqrt(CGAL::squared_distance(a[i], p[i])));
+  check(diff < 1e-9 * h, "Sequential_tag and Parallel_tag agree (max / h)", diff / h);
+#endif
+}
+
+int main()
+{
+  test_envelope_and_reconstruction_accuracy();
+  test_smoothing_invariance_and_tags();
+  return finish("test_solvers");
+}
