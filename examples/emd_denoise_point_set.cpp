@@ -17,6 +17,7 @@
 #include <CGAL/Point_set_EMD_3/Point_set_mode_decomposition.h>
 #include <CGAL/emd_smooth_point_set.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cstdlib>
 #include <iostream>
@@ -80,13 +81,22 @@ int main(int argc, char** argv)
   EMD::Point_set_mode_decomposition<Concurrency_tag> decomposition;
   try {
     // The decomposition of the input, for inspection.
-    decomposition.compute(points, k,
-      EMD::parameters::number_of_imfs(3, CGAL::parameters::point_map(points.point_map())));
+    if (points.has_normal_map()) // use the input's normals, when it has some
+      decomposition.compute(points, k, EMD::parameters::number_of_imfs(3,
+        CGAL::parameters::point_map(points.point_map()).normal_map(points.normal_map())));
+    else
+      decomposition.compute(points, k,
+        EMD::parameters::number_of_imfs(3, CGAL::parameters::point_map(points.point_map())));
     const std::vector<double> residue = decomposition.residue();
 
     // Per-point scalar properties, then the new positions.
     auto add = [&](const std::string& name, const std::vector<double>& values) {
-      auto map = points.add_property_map<double>(name, 0.0).first;
+      // A property of that name may have come with the input: pick a free name.
+      std::string unique = name;
+      const std::vector<std::string> existing = points.properties();
+      while (std::find(existing.begin(), existing.end(), unique) != existing.end())
+        unique += "_emd";
+      auto map = points.add_property_map<double>(unique, 0.0).first;
       std::size_t i = 0;
       for (auto it = points.begin(); it != points.end(); ++it)
         map[*it] = values[i++];
@@ -98,9 +108,16 @@ int main(int argc, char** argv)
     add("structure_measure", decomposition.structure_measure());
     // The denoising: reconstruction from the residue (Eq. 11-12), with the defaults.
     std::cout << "Denoising" << std::endl;
-    if (!CGAL::emd_smooth_point_set<Concurrency_tag>(points, k,
-          CGAL::parameters::point_map(points.point_map()).callback(progress)))
+    const bool done = points.has_normal_map()
+      ? CGAL::emd_smooth_point_set<Concurrency_tag>(points, k,
+          CGAL::parameters::point_map(points.point_map()).normal_map(points.normal_map())
+            .callback(progress))
+      : CGAL::emd_smooth_point_set<Concurrency_tag>(points, k,
+          CGAL::parameters::point_map(points.point_map()).callback(progress));
+    if (!done)
       return EXIT_FAILURE;
+    if (points.has_normal_map()) // the input's normals no longer fit the moved points
+      points.remove_normal_map();
   } catch (const std::exception& e) {
     std::cerr << "Error: " << e.what() << std::endl;
     return EXIT_FAILURE;

@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # SPDX-License-Identifier: GPL-3.0-or-later
 # Installs the dependencies, builds the examples and runs the main job: the
-# feature-preserving denoising example on its built-in noisy fandisk-like block.
+# feature-preserving denoising example on its built-in noisy cube.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/install_dependencies.sh
