@@ -351,10 +351,14 @@ static void table1_run(const Row& row, bool bilateral, FILE* out)
   std::fprintf(out, "total %.6f\n", total);
   std::fprintf(out, "imfs_found %.0f\n", double(dec.number_of_imfs()));
 
-  // Re-synthesis (Eq. 23) with new coefficients after the factorisation.
+  // Re-synthesis (Eq. 23) with new coefficients: the user who explores
+  // coefficients factorises once (prepare_resynthesis), then re-solves.
   std::vector<double> phi(dec.number_of_imfs(), 0.5);
   if (!phi.empty())
     phi[0] = 0.0;
+  t = now();
+  dec.prepare_resynthesis();
+  std::fprintf(out, "prepare %.6f\n", now() - t);
   t = now();
   const std::vector<double> fp = dec.synthesize(phi);
   const std::vector<Eigen::Vector3d> rec2 = dec.reconstruct(fp);
@@ -402,8 +406,8 @@ static int table1_main(int runs, const std::vector<long>& row_ids, long max_poin
               "  EMD   = decomposition stage inside compute(): extrema, envelope solves, shock filter\n"
               "          (from the end of its L_D assembly to its return; excludes SM and L)\n"
               "  Total = whole chain: jet+MST normals + compute() (kNN, frames, SM, L, L_D, signal,\n"
-              "          decomposition) + first reconstruct() from the residue (factorisation + solve)\n"
-              "  Resyn = synthesize(new phi) + reconstruct() after the first reconstruct (Eq. 23)\n"
+              "          decomposition) + first reconstruct() from the residue (iterative solve)\n"
+              "  Resyn = synthesize(new phi) + reconstruct() after prepare_resynthesis() (Eq. 23)\n"
               "  x     = paper Total / our Total;  /jet, /bil = our Total / CGAL jet_smooth_point_set,\n"
               "          bilateral_smooth_point_set (sharpness 25, 1 iteration, given the normals),\n"
               "          same cloud, same k, same run (median of per-run ratios)\n"
@@ -439,12 +443,12 @@ static int table1_main(int runs, const std::vector<long>& row_ids, long max_poin
     summary.push_back({row.n, total, row.total, m("resynth")});
     if (row.n == 165954)
       std::printf("           stages of the chain at %ld (median s): normals %.3f (of which MST orientation %.3f) | compute(): kNN+frames %.3f, "
-                  "SM %.3f, L %.3f, L_D+signal %.3f, decomposition %.3f | reconstruct (factorise+solve) %.3f"
-                  " | re-synthesis %.3f\n"
+                  "SM %.3f, L %.3f, L_D+signal %.3f, decomposition %.3f | first reconstruct (iterative) %.3f"
+                  " | prepare_resynthesis (factorise, once) %.3f | re-synthesis %.3f\n"
                   "           decomposition per IMF level (the first includes the envelope solver set-up): "
                   "%.3f, %.3f, %.3f\n",
                   row.n, m("normals"), m("mst"), m("st_geometry"), m("st_sm"), m("st_l"), m("st_ld"), m("emd"),
-                  m("rec"), m("resynth"), m("level1"), m("level2"), m("level3"));
+                  m("rec"), m("prepare"), m("resynth"), m("level1"), m("level2"), m("level3"));
     std::fflush(stdout);
   }
   std::printf("\nTargets (Table 1):\n");

@@ -65,6 +65,11 @@ int main(int argc, char** argv)
     auto t1 = std::chrono::steady_clock::now();
     std::cout << "decomposition into " << decomposition.number_of_imfs() << " IMFs: "
               << std::chrono::duration<double>(t1 - t0).count() << " s" << std::endl;
+    t0 = std::chrono::steady_clock::now();
+    decomposition.prepare_resynthesis(); // factorise once for all the edits below
+    t1 = std::chrono::steady_clock::now();
+    std::cout << "factorisation for re-synthesis: "
+              << std::chrono::duration<double>(t1 - t0).count() << " s" << std::endl;
     const std::vector<std::pair<const char*, std::vector<double> > > edits = {
       {"emd_smoothed.ply", {0, 0, 0}}, {"emd_original.ply", {1, 1, 1}}, {"emd_enhanced.ply", {2, 1, 1}}};
     for (const auto& edit : edits) {

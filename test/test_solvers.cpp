@@ -75,6 +75,16 @@ static void test_envelope_and_reconstruction_accuracy()
   const Eigen::MatrixXd Ue = factorised.solve(rhs), Ui = iterative.solve(rhs, nullptr);
   const double rel = (Ue - Ui).norm() / Ue.norm();
   check(rel < 1e-6, "Eq. 12: PCG vs factorised (rel.)", rel);
+  // The class: iterative first reconstruction, then exact after prepare_resynthesis().
+  const std::vector<double> r = d.residue();
+  const std::vector<Eigen::Vector3d> p_iterative = d.reconstruct(r);
+  d.prepare_resynthesis();
+  const std::vector<Eigen::Vector3d> p_exact = d.reconstruct(r);
+  double worst = 0;
+  for (std::size_t i = 0; i < n; ++i)
+    worst = std::max(worst, (p_iterative[i] - p_exact[i]).norm());
+  check(worst < 1e-6 * d.spacing(),
+        "reconstruct(): iterative vs after prepare_resynthesis() (max / h)", worst / d.spacing());
   const Eigen::MatrixXd Uw = iterative.solve(1.5 * rhs, &Ui);
   const double relw = (Uw - factorised.solve(1.5 * rhs)).norm() / Uw.norm();
   check(relw < 1e-6, "Eq. 12: warm-started re-solve vs factorised (rel.)", relw);

@@ -68,11 +68,13 @@ namespace Point_set_EMD_3 {
    signal, as a displacement P' = P + U from the points (exact under translation).
    (LᵀL + (τ s)² I) U = Lᵀ(diag(f') N - L P) is solved by conjugate gradients with a
    two-level preconditioner built once, at the first call, to a relative residual of
-   1e-8 (measured: 2e-8 to 4e-8 relative to the exact factorised solve); every later
-   call starts from the previous solution, so trying new coefficients φ (Eq. 23)
-   costs a few iterations. If the iterations do not converge, the system is
-   factorised once and solved exactly. One object must not reconstruct from several
-   threads at once.
+   1e-8 (measured: 2e-8 to 7e-8 relative to the exact factorised solve), each call
+   starting from the previous solution. A user who will try many coefficients φ
+   (Eq. 23) calls `prepare_resynthesis()` once: the system is then factorised and
+   every reconstruction is a pair of triangular solves, without a new decomposition
+   or factorisation. If the iterations do not converge, the system is factorised
+   once and solved exactly. One object must not reconstruct from several threads at
+   once.
 
    \tparam ConcurrencyTag `CGAL::Sequential_tag` or `CGAL::Parallel_tag`.
 */
@@ -244,6 +246,45 @@ public:
         throw Invalid_input("the edited signal has a non-finite value");
     const auto& cloud = m_geometry->cloud;
     const std::size_t n = size();
+    prepare_reconstruction();
+    // L P' = diag(f') N with P' = P + U:  L U = diag(f') N - δ,  δ = L P.
+    Eigen::MatrixXd rhs(Eigen::Index(n), 3);
+    for (std::size_t i = 0; i < n; ++i)
+      rhs.row(Eigen::Index(i)) = (f_prime[i] * m_normals[i] - m_delta[i]).transpose();
+    Eigen::MatrixXd U;
+    if (m_reconstruction->is_factorized()) {
+      U = m_reconstruction->solve_factorized(rhs);
+    } else {
+      // Warm start from the previous displacement.
+      U = m_reconstruction->solve(rhs, m_last_displacement.rows() == rhs.rows() ? &m_last_displacement
+                                                                             : nullptr);
+      if (!m_reconstruction->last_report().success)
+        throw Numerical_failure("the reconstruction (Eq. 12) did not converge");
+    }
+    if (!U.allFinite())
+      throw Numerical_failure("the reconstruction (Eq. 12) produced non-finite positions");
+    m_last_displacement = U;
+    std::vector<Vector> out(n);
+    for (std::size_t i = 0; i < n; ++i)
+      out[i] = cloud.origin + (cloud.local[i] + U.row(Eigen::Index(i)).transpose());
+    return out;
+  }
+
+  /// Factorises LᵀL + (τ s)² I (Eq. 12) now, once: every later `reconstruct()` is
+  /// then an exact pair of triangular solves (0.14 s at 166k points), which is
+  /// what a user exploring many coefficients φ (Eq. 23) wants. Without it,
+  /// `reconstruct()` iterates, which is cheaper for one or two reconstructions.
+  void prepare_resynthesis()
+  {
+    check_computed();
+    prepare_reconstruction();
+    if (!m_reconstruction->is_factorized() && !m_reconstruction->factorize())
+      throw Numerical_failure("the factorisation of the reconstruction system (Eq. 12) failed");
+  }
+
+private:
+  void prepare_reconstruction()
+  {
     if (!m_reconstruction) {
       internal::Reconstruction_solver_options options;
       options.parallel = internal::is_parallel<ConcurrencyTag>;
@@ -254,26 +295,10 @@ public:
     m_last_displacement.resize(0, 3);
         throw Numerical_failure("the set-up of the reconstruction system (Eq. 12) failed");
       }
-      m_delta = internal::laplacian_coordinates(cloud, m_L);
+      m_delta = internal::laplacian_coordinates(m_geometry->cloud, m_L);
     }
-    // L P' = diag(f') N with P' = P + U:  L U = diag(f') N - δ,  δ = L P.
-    Eigen::MatrixXd rhs(Eigen::Index(n), 3);
-    for (std::size_t i = 0; i < n; ++i)
-      rhs.row(Eigen::Index(i)) = (f_prime[i] * m_normals[i] - m_delta[i]).transpose();
-    // Warm start from the previous displacement: re-synthesis with new coefficients
-    // (Eq. 23) then costs a few iterations.
-    const Eigen::MatrixXd U =
-      m_reconstruction->solve(rhs, m_last_displacement.rows() == rhs.rows() ? &m_last_displacement : nullptr);
-    if (!U.allFinite() || !m_reconstruction->last_report().success)
-      throw Numerical_failure("the reconstruction (Eq. 12) did not converge");
-    m_last_displacement = U;
-    std::vector<Vector> out(n);
-    for (std::size_t i = 0; i < n; ++i)
-      out[i] = cloud.origin + (cloud.local[i] + U.row(Eigen::Index(i)).transpose());
-    return out;
   }
 
-private:
   template <typename NamedParameters>
   static internal::Decomposition_settings read_settings(const NamedParameters& np)
   {
