@@ -7,7 +7,7 @@ packages=(build-essential cmake libcgal-dev libeigen3-dev libboost-dev libtbb-de
           libsuitesparse-dev libopenblas-dev)
 missing=()
 for p in "${packages[@]}"; do
-  dpkg -s "$p" >/dev/null 2>&1 || missing+=("$p")
+  [ "$(dpkg-query -W -f='${Status}' "$p" 2>/dev/null)" = "install ok installed" ] || missing+=("$p")
 done
 if [ ${#missing[@]} -gt 0 ]; then
   apt-get update -qq
