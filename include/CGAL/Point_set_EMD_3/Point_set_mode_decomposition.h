@@ -103,8 +103,8 @@ public:
      `sign_smoothing_iterations` (default 10: passes of neighbourhood averaging of f
      before sign(n·δ) is taken in Eq. 20), `tau` (default 0.1, relative to the mean
      |L_ii|; the paper's 0.01 refers to its own, unnormalised L: with ours, 0.01 lets
-     the points drift by about 2 h at low frequency on a noisy cube, 0.1 by 0.6 h), `alpha` and `theta`
-     (defaults as in `CGAL::point_set_laplacian_matrix()` and
+     the points drift by about 2 h at low frequency on a noisy cube, 0.1 by 0.6 h),
+     `alpha` and `theta` (defaults as in `CGAL::point_set_laplacian_matrix()` and
      `CGAL::compute_structure_measure()`), `solver_tolerance` (default 1e-8: relative
      residual of the iterative envelope solves).
 
@@ -122,22 +122,16 @@ public:
     typedef Point_set_processing_3_np_helper<PointRange, NamedParameters> NP_helper;
 
     internal::Decomposition_settings s = read_settings(np);
-    const double alpha = choose_parameter(get_parameter(np, EMD::internal_np::alpha), 0.0);
-    const double theta = choose_parameter(get_parameter(np, EMD::internal_np::theta), 0.0);
+    const double alpha = internal::optional_positive_parameter(np, EMD::internal_np::alpha, "alpha");
+    const double theta = internal::optional_positive_parameter(np, EMD::internal_np::theta, "theta");
     const double tau = choose_parameter(get_parameter(np, EMD::internal_np::tau), 0.1);
-    if (!CGAL::parameters::is_default_parameter<NamedParameters, EMD::internal_np::alpha_t>::value)
-      internal::check_positive_parameter(alpha, "alpha");
-    if (!CGAL::parameters::is_default_parameter<NamedParameters, EMD::internal_np::theta_t>::value)
-      internal::check_positive_parameter(theta, "theta");
     internal::check_positive_parameter(tau, "tau");
-    const std::function<bool(double)> callback =
-      choose_parameter(get_parameter(np, CGAL::internal_np::callback), std::function<bool(double)>());
 
     internal::Local_points cloud = internal::read_points(points, NP_helper::get_const_point_map(points, np));
     internal::check_point_set(cloud, k);
     std::vector<Vector> normals = internal::signal_normals<ConcurrencyTag>(points, cloud, k, np);
 
-    internal::Progress progress(callback);
+    internal::Progress progress(internal::callback_parameter(np));
     auto geometry = std::make_shared<internal::Local_geometry>();
     if (!internal::build_local_geometry<ConcurrencyTag>(std::move(cloud), k, *geometry, progress, 0.0, 0.15))
       return false;
