@@ -140,7 +140,8 @@ public:
     if (!internal::structure_measure<ConcurrencyTag>(*geometry, theta, D, progress))
       return false;
     internal::Row_matrix L;
-    if (!internal::laplacian<ConcurrencyTag>(*geometry, alpha, {}, L, progress, 0.2, 0.3))
+    std::vector<double> areas; // shared by the isotropic and the feature-aware Laplacian
+    if (!internal::laplacian<ConcurrencyTag>(*geometry, alpha, {}, L, progress, 0.2, 0.3, &areas))
       return false;
     std::vector<double> f = internal::laplacian_signal(*geometry, L, normals);
 
@@ -148,7 +149,7 @@ public:
     Eigen::SparseMatrix<double> L_envelope;
     if (feature_aware) {
       internal::Row_matrix LD;
-      if (!internal::laplacian<ConcurrencyTag>(*geometry, alpha, D, LD, progress, 0.3, 0.4))
+      if (!internal::laplacian<ConcurrencyTag>(*geometry, alpha, D, LD, progress, 0.3, 0.4, &areas))
         return false;
       L_envelope = LD;
     } else {

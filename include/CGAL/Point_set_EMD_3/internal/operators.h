@@ -72,13 +72,18 @@ bool structure_measure(const Local_geometry& g, double theta, std::vector<double
 /// Laplacian (Eq. 8; Eq. 17 when `D` is not empty); α <= 0 selects the default.
 template <typename ConcurrencyTag>
 bool laplacian(const Local_geometry& g, double alpha, const std::vector<double>& D,
-               Row_matrix& L, Progress& progress, double from = 0.0, double to = 1.0)
+               Row_matrix& L, Progress& progress, double from = 0.0, double to = 1.0,
+               std::vector<double>* area_cache = nullptr)
 {
   if (alpha <= 0)
     alpha = default_alpha(g.neighborhood_radius);
-  std::vector<double> A;
+  // The Voronoi weights A_i (Eq. 8) do not depend on D: a caller that builds both
+  // Laplacians passes `area_cache` so that they are computed once.
+  std::vector<double> local_areas;
+  std::vector<double>& A = area_cache ? *area_cache : local_areas;
   progress.enter_stage(from, 0.5 * (from + to));
-  if (!compute_voronoi_areas<ConcurrencyTag>(g.cloud, g.neighborhood, g.frames, A, progress))
+  if (A.size() != g.size() &&
+      !compute_voronoi_areas<ConcurrencyTag>(g.cloud, g.neighborhood, g.frames, A, progress))
     return false;
   progress.enter_stage(0.5 * (from + to), to);
   return assemble_laplacian<ConcurrencyTag>(g.cloud, g.neighborhood, g.frames, A, D, alpha, L,
