@@ -166,11 +166,20 @@ PCG_report block_conjugate_gradient(ApplyA&& apply_A, ApplyP&& apply_P, const Ro
 /// Settings of the two-level preconditioner (see `Envelope_strategy::PCG_two_level`).
 struct Two_level_settings
 {
+  /// Aggregates are the points within `coarsening_hops` kNN hops of a seed.
   int coarsening_hops = 1;
+  /// A point becomes a seed only if none of its neighbours is aggregated yet
+  /// (larger, rounder aggregates, fewer coarse unknowns).
   bool round_aggregates = false;
+  /// Jacobi smoothing passes of the tentative prolongation (by L).
   int prolongation_smoothing = 1;
+  /// Symmetric multiplicative (V-cycle) instead of additive combination.
   bool multiplicative = true;
+  /// Jacobi damping.
   double jacobi_damping = 0.7;
+  /// Parallel sparse products with TBB (when CGAL_LINKED_WITH_TBB is defined); every
+  /// output entry is summed by one thread in a fixed order: results do not depend on
+  /// the number of threads.
   bool parallel = true;
 };
 
@@ -488,7 +497,11 @@ enum class Envelope_strategy
   PCG_two_level
 };
 
-struct Envelope_solver_options
+/// Options of `Envelope_solver`; the settings of the two-level preconditioner
+/// (`coarsening_hops`, `round_aggregates`, `prolongation_smoothing`,
+/// `multiplicative`, `jacobi_damping`, `parallel`) are inherited from
+/// `Two_level_settings`.
+struct Envelope_solver_options : Two_level_settings
 {
   Envelope_strategy strategy = Envelope_strategy::PCG_two_level;
   /// σ of the preconditioner, relative to the mean diagonal of LᵀL.
@@ -502,21 +515,6 @@ struct Envelope_solver_options
   /// When PCG does not converge within max_iterations, fall back to Direct.
   bool direct_fallback = true;
   Cholesky_ordering ordering = Cholesky_ordering::Automatic;
-  /// PCG_two_level: aggregates are the points within `coarsening_hops` kNN hops of a seed.
-  int coarsening_hops = 1;
-  /// PCG_two_level: a point becomes a seed only if none of its neighbours is aggregated
-  /// yet (larger, rounder aggregates, fewer coarse unknowns).
-  bool round_aggregates = false;
-  /// PCG_two_level: Jacobi smoothing passes of the tentative prolongation (by L).
-  int prolongation_smoothing = 1;
-  /// PCG_two_level: symmetric multiplicative (V-cycle) instead of additive combination.
-  bool multiplicative = true;
-  /// PCG_two_level: Jacobi damping.
-  double jacobi_damping = 0.7;
-  /// Parallel sparse products with TBB (when CGAL_LINKED_WITH_TBB is defined); every
-  /// output entry is summed by one thread in a fixed order: results do not depend on
-  /// the number of threads.
-  bool parallel = true;
 };
 
 /// What the last `interpolate()` call did.
@@ -581,14 +579,7 @@ public:
     if(options.strategy == Envelope_strategy::PCG_two_level) {
       std::vector<std::size_t> adj_ptr(std::size_t(n) + 1);
       for(std::size_t i = 0; i <= std::size_t(n); ++i) adj_ptr[i] = i * m_k;
-      Two_level_settings s;
-      s.coarsening_hops = options.coarsening_hops;
-      s.round_aggregates = options.round_aggregates;
-      s.prolongation_smoothing = options.prolongation_smoothing;
-      s.multiplicative = options.multiplicative;
-      s.jacobi_damping = options.jacobi_damping;
-      s.parallel = options.parallel;
-      m_two_level.build(m_L, adj_ptr, m_neighbors, s);
+      m_two_level.build(m_L, adj_ptr, m_neighbors, options);
       return;
     }
     m_Aupper = SpMat(m_Lt * m_L).triangularView<Eigen::Upper>();
@@ -854,7 +845,9 @@ enum class Reconstruction_mode
   Iterative
 };
 
-struct Reconstruction_solver_options
+/// Options of `Reconstruction_solver`; the two-level preconditioner settings are
+/// inherited from `Two_level_settings`.
+struct Reconstruction_solver_options : Two_level_settings
 {
   Cholesky_ordering ordering = Cholesky_ordering::Automatic;
   /// Iterative: PCG stops when ||b_c − A u_c|| <= tolerance ||b_c|| for every column c.
@@ -862,12 +855,6 @@ struct Reconstruction_solver_options
   int max_iterations = 1000;
   /// Iterative: when PCG does not converge, factorise (once) and solve exactly.
   bool factorized_fallback = true;
-  /// Parallel sparse products (TBB); results do not depend on the number of threads.
-  bool parallel = true;
-  int coarsening_hops = 1;
-  int prolongation_smoothing = 1;
-  bool multiplicative = true;
-  double jacobi_damping = 0.7;
 };
 
 /// What the last solve of a `Reconstruction_solver` did.
@@ -1035,14 +1022,8 @@ private:
         if(it.col() != i) adj.push_back(std::size_t(it.col()));
       ptr[std::size_t(i) + 1] = adj.size();
     }
-    Two_level_settings s;
-    s.coarsening_hops = m_options.coarsening_hops;
-    s.prolongation_smoothing = m_options.prolongation_smoothing;
-    s.multiplicative = m_options.multiplicative;
-    s.jacobi_damping = m_options.jacobi_damping;
-    s.parallel = m_options.parallel;
     m_two_level.reset(new Two_level_preconditioner());
-    m_two_level_ok = m_two_level->build(L, ptr, adj, s) && m_two_level->set_shift(m_tau2);
+    m_two_level_ok = m_two_level->build(L, ptr, adj, m_options) && m_two_level->set_shift(m_tau2);
   }
 
   Eigen::MatrixXd solve_block(const Row_block& B, double tolerance,
