@@ -3,7 +3,9 @@
 // The fast solvers against exact ones, and the decomposition and smoothing under
 // change of scale and origin and under Sequential_tag / Parallel_tag:
 // - envelopes (Eq. 9 and 18-19) by two-level PCG against the exact direct solve,
-//   documented tolerance: relative 2-norm difference <= 1e-6;
+//   documented tolerance: relative 2-norm difference <= 1e-6 at solver tolerance 1e-8,
+//   <= 1e-4 at the decomposition's default tolerance (1e-6), with and without point
+//   coordinates (Morton order, linear coarse space), with dense and sparse anchors;
 // - reconstruction (Eq. 12) by warm-started PCG against the factorised solve,
 //   documented tolerance: relative difference <= 1e-6, and a displacement
 //   difference below 1e-6 h.
@@ -90,6 +92,96 @@ static void test_envelope_and_reconstruction_accuracy()
   check(relw < 1e-6, "Eq. 12: warm-started re-solve vs factorised (rel.)", relw);
 }
 
+// The path compute() takes: the solvers get the coordinates, so they sort the points
+// along a Morton curve and use the coarse space that reproduces linear functions.
+static void test_solvers_with_coordinates()
+{
+  std::cout << "Fast solvers with point coordinates (Morton order, linear coarse space)" << std::endl;
+  std::vector<Point_with_normal> pwn = sample_torus(1.0, 0.4, 0.03);
+  add_gaussian_noise(pwn, 0.005, 3);
+  Indexed_cloud c(pwn);
+  EMD::Point_set_mode_decomposition<CGAL::Sequential_tag> d;
+  d.compute(c.indices, k, EMD::parameters::number_of_imfs(1, CGAL::parameters::point_map(c.point_map())));
+  const std::size_t n = c.size();
+  const Eigen::SparseMatrix<double> L = CGAL::point_set_laplacian_matrix<CGAL::Sequential_tag>(
+    c.indices, k, CGAL::parameters::point_map(c.point_map()));
+  std::vector<Eigen::Vector3d> xyz(n);
+  for (std::size_t i = 0; i < n; ++i)
+    xyz[i] = Eigen::Vector3d(pwn[i].first.x(), pwn[i].first.y(), pwn[i].first.z());
+  EI::Neighborhood nb;
+  nb.k = k;
+  for (std::size_t i = 0; i < n; ++i)
+    for (std::size_t j : d.neighbors(i)) {
+      nb.index.push_back(j);
+      nb.squared_distance.push_back(0.0);
+    }
+  const Eigen::VectorXd f = Eigen::Map<const Eigen::VectorXd>(d.signal().data(), Eigen::Index(n));
+  std::vector<std::size_t> maxima, minima;
+  EI::find_extrema(nb, f, maxima, minima);
+  std::vector<std::size_t> sparse; // about 12 anchors: the envelopes of the late IMF levels
+  for (std::size_t t = 0; t < maxima.size(); t += std::max<std::size_t>(1, maxima.size() / 12))
+    sparse.push_back(maxima[t]);
+  std::cout << "    " << n << " points, " << maxima.size() << " maxima, " << sparse.size()
+            << " sparse anchors" << std::endl;
+
+  EI::Envelope_solver_options exact_options, tight, by_default, constant_space;
+  exact_options.strategy = EI::Envelope_strategy::Direct;
+  tight.tolerance = 1e-8;
+  by_default.tolerance = EI::Decomposition_settings().solver_tolerance;
+  constant_space.tolerance = 1e-8;
+  constant_space.linear_coarse_space = false;
+  EI::Envelope_solver exact(L, nb.index, exact_options), fast(L, nb.index, tight, &xyz),
+    fast_default(L, nb.index, by_default, &xyz), fast_constant(L, nb.index, constant_space, &xyz);
+  double mean_diag = 0;
+  for (Eigen::Index i = 0; i < L.rows(); ++i)
+    mean_diag += std::abs(L.coeff(i, i));
+  mean_diag /= double(n);
+  for (const std::vector<std::size_t>* anchors : {&maxima, &sparse})
+    for (double m : {0.0, 0.1 * mean_diag}) {
+      const std::string what = std::string(m == 0 ? "Eq. 9" : "Eq. 18-19") +
+                               (anchors == &sparse ? ", sparse anchors" : ", all maxima");
+      const Eigen::VectorXd ge = exact.interpolate(*anchors, f, m);
+      const Eigen::VectorXd gf = fast.interpolate(*anchors, f, m);
+      const int its_linear = fast.last_report().iterations;
+      const Eigen::VectorXd gd = fast_default.interpolate(*anchors, f, m);
+      const Eigen::VectorXd gc = fast_constant.interpolate(*anchors, f, m);
+      const int its_constant = fast_constant.last_report().iterations;
+      bool anchors_exact = true;
+      for (std::size_t a : *anchors)
+        anchors_exact = anchors_exact && gf[Eigen::Index(a)] == f[Eigen::Index(a)] &&
+                        gd[Eigen::Index(a)] == f[Eigen::Index(a)];
+      check((ge - gf).norm() / ge.norm() < 1e-6, what + ": PCG (tolerance 1e-8) vs direct (rel. 2-norm)",
+            (ge - gf).norm() / ge.norm());
+      check((ge - gd).norm() / ge.norm() < 1e-4,
+            what + ": PCG (default tolerance) vs direct (rel. 2-norm, documented bound 1e-4)",
+            (ge - gd).norm() / ge.norm());
+      check((ge - gc).norm() / ge.norm() < 1e-6, what + ": constant coarse space vs direct (rel.)",
+            (ge - gc).norm() / ge.norm());
+      check(anchors_exact, "  anchors interpolated exactly, in the caller's order");
+      check(its_linear < its_constant || anchors != &sparse,
+            what + ": PCG iterations, linear / constant coarse space", double(its_linear) / its_constant);
+    }
+
+  const double tau = 0.1 * mean_diag;
+  EI::Reconstruction_solver iterative(L, tau, EI::Reconstruction_mode::Iterative,
+                                      EI::Reconstruction_solver_options(), &xyz);
+  EI::Reconstruction_solver factorised(L, tau);
+  Eigen::MatrixXd rhs(Eigen::Index(n), 3);
+  for (std::size_t i = 0; i < n; ++i)
+    for (int a = 0; a < 3; ++a)
+      rhs(Eigen::Index(i), a) = std::sin(3.0 * double(i % 97) + a) * mean_diag * 1e-3;
+  const Eigen::MatrixXd Ue = factorised.solve(rhs), Ui = iterative.solve(rhs, nullptr);
+  check((Ue - Ui).norm() / Ue.norm() < 1e-6, "Eq. 12 with coordinates: PCG vs factorised (rel.)",
+        (Ue - Ui).norm() / Ue.norm());
+  const Eigen::MatrixXd Uf = iterative.solve_factorized(rhs);
+  check((Ue - Uf).norm() / Ue.norm() < 1e-10, "Eq. 12 with coordinates: factorised in Morton order (rel.)",
+        (Ue - Uf).norm() / Ue.norm());
+  const Eigen::MatrixXd Uw = iterative.solve(1.5 * rhs, &Ui);
+  check((Uw - factorised.solve(1.5 * rhs)).norm() / Uw.norm() < 1e-6,
+        "Eq. 12 with coordinates: warm-started re-solve vs factorised (rel.)",
+        (Uw - factorised.solve(1.5 * rhs)).norm() / Uw.norm());
+}
+
 static std::vector<Point> smoothed(std::vector<Point_with_normal> pwn, bool parallel)
 {
   Indexed_cloud c(pwn);
@@ -133,6 +225,7 @@ static void test_smoothing_invariance_and_tags()
 int main()
 {
   test_envelope_and_reconstruction_accuracy();
+  test_solvers_with_coordinates();
   test_smoothing_invariance_and_tags();
   return finish("test_solvers");
 }

@@ -14,6 +14,7 @@
 #include <cmath>
 #include <cstdlib>
 #include <iostream>
+#include <string>
 #include <numeric>
 #include <vector>
 
@@ -35,6 +36,11 @@ inline bool check(bool condition, const char* what, double measured = std::nan("
   if (!condition)
     ++failure_count();
   return condition;
+}
+
+inline bool check(bool condition, const std::string& what, double measured = std::nan(""))
+{
+  return check(condition, what.c_str(), measured);
 }
 
 inline int finish(const char* name)

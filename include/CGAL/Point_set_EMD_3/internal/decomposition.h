@@ -17,6 +17,10 @@
 #include <Eigen/Sparse>
 
 #include <algorithm>
+#ifdef CGAL_POINT_SET_EMD_3_TRACE_SOLVES
+#  include <chrono>
+#  include <cstdio>
+#endif
 #include <cmath>
 #include <vector>
 
@@ -36,7 +40,7 @@ struct Decomposition_settings
   double mu = 0.1;
   double gamma = 6.0;
   std::size_t sign_smoothing_iterations = 10;
-  double solver_tolerance = 1e-8;
+  double solver_tolerance = 1e-6;
 };
 
 /// Local maxima and minima of `s` over the k-neighbourhood (Section 3.2).
@@ -188,7 +192,8 @@ struct Decomposition_result
 /// `mu_scale` turns the scale-free μ into the weight of Eq. 18 (the mean |L_ii|).
 /// Returns false if cancelled.
 template <typename ConcurrencyTag>
-bool decompose_signal(const Neighborhood& nb, const Eigen::SparseMatrix<double>& L_envelope,
+bool decompose_signal(const Neighborhood& nb, const std::vector<Vec3>& points,
+                      const Eigen::SparseMatrix<double>& L_envelope,
                              const std::vector<double>& f, const std::vector<double>& D,
                              const std::vector<double>& sign, const Decomposition_settings& settings,
                              double mu_scale, Decomposition_result& result, Progress& progress,
@@ -197,7 +202,14 @@ bool decompose_signal(const Neighborhood& nb, const Eigen::SparseMatrix<double>&
   Envelope_solver_options options;
   options.tolerance = settings.solver_tolerance;
   options.parallel = is_parallel<ConcurrencyTag>;
-  Envelope_solver solver(L_envelope, nb.index, options);
+#ifdef CGAL_POINT_SET_EMD_3_TRACE_SOLVES
+  const auto trace_t0 = std::chrono::steady_clock::now();
+#endif
+  Envelope_solver solver(L_envelope, nb.index, options, &points);
+#ifdef CGAL_POINT_SET_EMD_3_TRACE_SOLVES
+  std::fprintf(stderr, "coarse size %ld of %ld; solver constructed in %.3f s\n", long(solver.coarse_size()), long(L_envelope.rows()),
+               std::chrono::duration<double>(std::chrono::steady_clock::now() - trace_t0).count());
+#endif
   const bool feature_aware = settings.algorithm == Decomposition_algorithm::FEATURE_PRESERVING_EMD;
   const double m = feature_aware ? settings.mu * mu_scale : 0.0;
   const bool shock = settings.mean == Mean_envelope::SHOCK_FILTER;
@@ -222,8 +234,18 @@ bool decompose_signal(const Neighborhood& nb, const Eigen::SparseMatrix<double>&
       }
       const Eigen::VectorXd upper = solver.interpolate(maxima, s, m,                  // Eq. 9 / 18-19
                                                        upper_guess.size() ? &upper_guess : nullptr);
+#ifdef CGAL_POINT_SET_EMD_3_TRACE_SOLVES
+      const Envelope_solve_report upper_report = solver.last_report();
+#endif
       const Eigen::VectorXd lower = solver.interpolate(minima, s, m,
                                                        lower_guess.size() ? &lower_guess : nullptr);
+#ifdef CGAL_POINT_SET_EMD_3_TRACE_SOLVES
+      std::fprintf(stderr, "level %zu sift %zu: %zu maxima %zu minima | upper %d its %.3f s (setup %.3f s) | lower %d its %.3f s (setup %.3f s)\n",
+                   level, it, maxima.size(), minima.size(), upper_report.iterations,
+                   upper_report.iteration_seconds, upper_report.setup_seconds,
+                   solver.last_report().iterations, solver.last_report().iteration_seconds,
+                   solver.last_report().setup_seconds);
+#endif
       if (!upper.allFinite() || !lower.allFinite())
         throw Numerical_failure("an envelope solve did not converge");
       upper_guess = upper;
@@ -247,6 +269,9 @@ bool decompose_signal(const Neighborhood& nb, const Eigen::SparseMatrix<double>&
       return false;
   }
   result.residue = r;
+#ifdef CGAL_POINT_SET_EMD_3_TRACE_SOLVES
+  std::fprintf(stderr, "P products %.3f s, coarse solves %.3f s, nnz(P) %ld\n", solver.two_level().trace_p, solver.two_level().trace_c, long(solver.two_level().prolongation().nonZeros()));
+#endif
   progress.enter_stage(from, to);
   return progress.report(1.0); // also when the decomposition stopped early
 }

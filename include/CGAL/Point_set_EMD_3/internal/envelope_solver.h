@@ -7,9 +7,11 @@
 #ifndef CGAL_POINT_SET_EMD_3_INTERNAL_ENVELOPE_SOLVER_H
 #define CGAL_POINT_SET_EMD_3_INTERNAL_ENVELOPE_SOLVER_H
 
+#include <CGAL/Point_set_EMD_3/internal/locality.h>
 #include <CGAL/Point_set_EMD_3/internal/sparse_cholesky.h>
 
 #include <Eigen/Core>
+#include <Eigen/Eigenvalues>
 #include <Eigen/SparseCore>
 
 #ifdef CGAL_LINKED_WITH_TBB
@@ -18,6 +20,9 @@
 #endif
 
 #include <algorithm>
+#ifdef CGAL_POINT_SET_EMD_3_TRACE_SOLVES
+#  include <cstdio>
+#endif
 #include <chrono>
 #include <cmath>
 #include <cstddef>
@@ -167,12 +172,23 @@ PCG_report block_conjugate_gradient(ApplyA&& apply_A, ApplyP&& apply_P, const Ro
 struct Two_level_settings
 {
   /// Aggregates are the points within `coarsening_hops` kNN hops of a seed.
-  int coarsening_hops = 1;
+  /// (2 with round aggregates and the linear coarse space: about 13 points per coarse
+  /// unknown at k = 15; measured at 166k points, it beat 1 hop (4x more coarse unknowns,
+  /// slower coarse solves) and 3 hops (more iterations).)
+  int coarsening_hops = 2;
   /// A point becomes a seed only if none of its neighbours is aggregated yet
-  /// (larger, rounder aggregates, fewer coarse unknowns).
-  bool round_aggregates = false;
+  /// (larger, rounder aggregates, fewer coarse unknowns).  Needed with the Morton
+  /// order: without it, seeds visited in memory order are adjacent and the
+  /// aggregates small.
+  bool round_aggregates = true;
   /// Jacobi smoothing passes of the tentative prolongation (by L).
   int prolongation_smoothing = 1;
+  /// With point coordinates given to the solver: every aggregate contributes, besides
+  /// its indicator, the two tangent coordinates of its points (principal axes of the
+  /// aggregate), so that the coarse space reproduces linear functions.  The biharmonic
+  /// energy of piecewise constants is large; that of piecewise linears is not, which
+  /// keeps the iteration counts low when the anchors are few.
+  bool linear_coarse_space = true;
   /// Symmetric multiplicative (V-cycle) instead of additive combination.
   bool multiplicative = true;
   /// Jacobi damping.
@@ -196,13 +212,23 @@ public:
   typedef Eigen::SparseMatrix<double, Eigen::ColMajor, int> SpMat;
 
   /// `adj_ptr` (size n+1) / `adj`: the aggregation graph in CSR form.
+  /// `points` (size n, or nullptr): coordinates for `linear_coarse_space`.
   bool build(const SpMat& L, const std::vector<std::size_t>& adj_ptr,
-             const std::vector<std::size_t>& adj, const Two_level_settings& settings)
+             const std::vector<std::size_t>& adj, const Two_level_settings& settings,
+             const std::vector<Eigen::Vector3d>* points = nullptr)
   {
     m_settings = settings;
     const Eigen::Index n = L.rows();
     m_n = n;
-    SpMat P = aggregate_and_smooth(L, adj_ptr, adj);
+    if(points != nullptr && Eigen::Index(points->size()) != n) points = nullptr;
+#ifdef CGAL_POINT_SET_EMD_3_TRACE_SOLVES
+    const auto tb0 = std::chrono::steady_clock::now();
+#endif
+    SpMat P = aggregate_and_smooth(L, adj_ptr, adj, settings.linear_coarse_space ? points : nullptr);
+#ifdef CGAL_POINT_SET_EMD_3_TRACE_SOLVES
+    const auto tb1 = std::chrono::steady_clock::now();
+    std::fprintf(stderr, "build: aggregate+smooth %.3f s\n", std::chrono::duration<double>(tb1 - tb0).count());
+#endif
     m_P = P;
     m_Pr = Sp_row_matrix(m_P);
     m_Pt = Sp_row_matrix(m_P.transpose());
@@ -221,8 +247,13 @@ public:
     bool ok = scatter(base, 1., m_base, false) && scatter(ptp, 1., m_ptp, false);
     m_diag_pos.resize(std::size_t(nc));
     for(Eigen::Index j = 0; j < nc; ++j) m_diag_pos[std::size_t(j)] = find(j, j);
-    m_coarse = Sparse_cholesky(Cholesky_ordering::AMD);
+    // CHOLMOD's default (AMD, or METIS when AMD fills much): 25 % less fill than AMD
+    // alone on the coarse matrices measured at 166k points
+    m_coarse = Sparse_cholesky(Cholesky_ordering::Automatic);
     m_built = ok && m_coarse.analyze(m_pattern);
+#ifdef CGAL_POINT_SET_EMD_3_TRACE_SOLVES
+    std::fprintf(stderr, "coarse pattern nnz %ld factor nnz %.0f; build total %.3f s\n", long(m_pattern.nonZeros()), m_coarse.factor_nonzeros(), std::chrono::duration<double>(std::chrono::steady_clock::now() - tb0).count());
+#endif
     return m_built;
   }
 
@@ -319,6 +350,7 @@ public:
   }
 
   Eigen::Index coarse_size() const { return m_P.cols(); }
+  const SpMat& prolongation() const { return m_P; }
   bool built() const { return m_built; }
   const Sparse_cholesky& coarse_cholesky() const { return m_coarse; }
 
@@ -327,13 +359,30 @@ private:
   void coarse_correct(const Row_block& W, Row_block& out, const char* mask)
   {
     const bool par = m_settings.parallel;
+#ifdef CGAL_POINT_SET_EMD_3_TRACE_SOLVES
+    auto t0 = std::chrono::steady_clock::now();
+#endif
     sparse_times_block(m_Pt, W, m_wc, par);
     m_bc = m_wc; // column-major copy for the coarse solve
+#ifdef CGAL_POINT_SET_EMD_3_TRACE_SOLVES
+    auto t1 = std::chrono::steady_clock::now();
+#endif
     m_coarse.solve(m_bc, m_xc);
+#ifdef CGAL_POINT_SET_EMD_3_TRACE_SOLVES
+    auto t2 = std::chrono::steady_clock::now();
+#endif
     m_wc = m_xc;
     sparse_times_block(m_Pr, m_wc, m_w3, par, nullptr, mask);
     out += m_w3;
+#ifdef CGAL_POINT_SET_EMD_3_TRACE_SOLVES
+    auto t3 = std::chrono::steady_clock::now();
+    trace_p += std::chrono::duration<double>(t1 - t0 + t3 - t2).count();
+    trace_c += std::chrono::duration<double>(t2 - t1).count();
+#endif
   }
+public:
+  double trace_p = 0, trace_c = 0;
+private:
 
   bool finish(std::vector<double>& vals, const std::vector<char>* empty)
   {
@@ -396,7 +445,8 @@ private:
   // aggregated points within `coarsening_hops` hops.  Tentative prolongation =
   // aggregate indicators, then smoothed by  I + ω L/|L_ii|  (ω = 2/3).
   SpMat aggregate_and_smooth(const SpMat& L, const std::vector<std::size_t>& adj_ptr,
-                             const std::vector<std::size_t>& adj) const
+                             const std::vector<std::size_t>& adj,
+                             const std::vector<Eigen::Vector3d>* points) const
   {
     const Eigen::Index n = L.rows();
     std::vector<int> agg(std::size_t(n), -1);
@@ -436,11 +486,8 @@ private:
     }
     for(Eigen::Index i = 0; i < n; ++i)
       if(agg[std::size_t(i)] < 0) agg[std::size_t(i)] = nc++; // isolated points
-    std::vector<Eigen::Triplet<double, int>> T;
-    T.reserve(std::size_t(n));
-    for(Eigen::Index i = 0; i < n; ++i) T.emplace_back(int(i), agg[std::size_t(i)], 1.);
-    SpMat P(n, nc);
-    P.setFromTriplets(T.begin(), T.end());
+    SpMat P = (points != nullptr) ? tentative_linear_prolongation(agg, nc, *points)
+                                  : tentative_constant_prolongation(agg, nc);
     // smoother S = I + ω D⁻¹ L, D = |diag L|
     SpMat S = L;
     Eigen::VectorXd dinv = Eigen::VectorXd::Zero(n);
@@ -459,6 +506,54 @@ private:
     return P;
   }
 
+  static SpMat tentative_constant_prolongation(const std::vector<int>& agg, int nc)
+  {
+    const Eigen::Index n = Eigen::Index(agg.size());
+    std::vector<Eigen::Triplet<double, int>> T;
+    T.reserve(std::size_t(n));
+    for(Eigen::Index i = 0; i < n; ++i) T.emplace_back(int(i), agg[std::size_t(i)], 1.);
+    SpMat P(n, nc);
+    P.setFromTriplets(T.begin(), T.end());
+    return P;
+  }
+
+  // Per aggregate: the indicator and, when the aggregate spans a surface patch, the
+  // coordinates along its two principal axes scaled to [-1, 1].
+  static SpMat tentative_linear_prolongation(const std::vector<int>& agg, int nc,
+                                             const std::vector<Eigen::Vector3d>& points)
+  {
+    const std::size_t n = agg.size();
+    std::vector<std::vector<std::size_t>> members(static_cast<std::size_t>(nc));
+    for(std::size_t i = 0; i < n; ++i) members[std::size_t(agg[i])].push_back(i);
+    std::vector<Eigen::Triplet<double, int>> T;
+    T.reserve(3 * n);
+    int col = 0;
+    for(const std::vector<std::size_t>& mem : members) {
+      for(std::size_t i : mem) T.emplace_back(int(i), col, 1.);
+      ++col;
+      if(mem.size() < 4) continue;
+      Eigen::Vector3d c = Eigen::Vector3d::Zero();
+      for(std::size_t i : mem) c += points[i];
+      c /= double(mem.size());
+      Eigen::Matrix3d C = Eigen::Matrix3d::Zero();
+      for(std::size_t i : mem) C += (points[i] - c) * (points[i] - c).transpose();
+      Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig(C);
+      if(eig.info() != Eigen::Success || !(eig.eigenvalues()[1] > 1e-6 * eig.eigenvalues()[2]))
+        continue;
+      for(int axis = 2; axis >= 1; --axis) {
+        const Eigen::Vector3d e = eig.eigenvectors().col(axis);
+        double umax = 0.;
+        for(std::size_t i : mem) umax = std::max(umax, std::abs((points[i] - c).dot(e)));
+        if(!(umax > 0.)) continue;
+        for(std::size_t i : mem) T.emplace_back(int(i), col, (points[i] - c).dot(e) / umax);
+        ++col;
+      }
+    }
+    SpMat P(Eigen::Index(n), col);
+    P.setFromTriplets(T.begin(), T.end());
+    return P;
+  }
+
   Two_level_settings m_settings;
   Eigen::Index m_n = 0;
   SpMat m_P;                  // prolongation n x nc
@@ -466,7 +561,7 @@ private:
   SpMat m_pattern;            // upper triangle of the coarse pattern
   std::vector<double> m_base, m_ptp;
   std::vector<std::size_t> m_diag_pos;
-  Sparse_cholesky m_coarse{Cholesky_ordering::AMD};
+  Sparse_cholesky m_coarse{Cholesky_ordering::Automatic};
   bool m_built = false;
   Row_block m_w1, m_w2, m_w3, m_wc;
   Eigen::MatrixXd m_bc, m_xc;
@@ -493,7 +588,10 @@ enum class Envelope_strategy
   /// coarse-space correction.  The coarse space (smoothed aggregation over the kNN graph)
   /// is built once in the constructor; per call, the small coarse matrix
   /// P̂ᵀ((LᵀL)_FF + m²D)P̂ (P̂ = prolongation with anchor rows removed) is factorised.
-  /// 20-50 iterations whatever the anchor density.  The default.
+  /// With the linear coarse space (point coordinates given), 30-75 iterations at
+  /// tolerance 1e-8 whatever the anchor density (measured from 20 000 down to 4
+  /// anchors at 70k-166k points); with the constant one, 40 iterations for dense
+  /// anchors but up to 370 for a few anchors.  The default.
   PCG_two_level
 };
 
@@ -549,10 +647,15 @@ class Envelope_solver
 public:
   typedef Eigen::SparseMatrix<double, Eigen::ColMajor, int> SpMat;
 
+  /// `points` (optional, size n): the point coordinates, for the linear coarse space of
+  /// PCG_two_level (`Two_level_settings::linear_coarse_space`).
+  /// With `points`, the solver also works internally on the points sorted along a
+  /// Morton curve (`Locality_order`), which speeds up its sparse products; its results
+  /// are in the caller's order.
   Envelope_solver(const SpMat& L, const std::vector<std::size_t>& neighbors,
-                  const Envelope_solver_options& options = Envelope_solver_options())
-    : m_L(L), m_Lt(L.transpose()), m_neighbors(neighbors), m_options(options),
-      m_cholesky(options.ordering)
+                  const Envelope_solver_options& options = Envelope_solver_options(),
+                  const std::vector<Eigen::Vector3d>* points = nullptr)
+    : m_options(options), m_cholesky(options.ordering)
   {
     const Eigen::Index n = L.rows();
     if(L.cols() != n)
@@ -560,6 +663,13 @@ public:
     m_k = (n > 0) ? neighbors.size() / static_cast<std::size_t>(n) : 0;
     if(m_k * static_cast<std::size_t>(n) != neighbors.size())
       throw std::invalid_argument("Envelope_solver: neighbors must have n*k entries");
+    if(points != nullptr && Eigen::Index(points->size()) != n) points = nullptr;
+    if(points != nullptr) m_order = Locality_order(*points);
+    m_L = m_order.permute_matrix(L);
+    m_Lt = m_L.transpose();
+    m_neighbors = m_order.neighbors_to_internal(neighbors, m_k);
+    const std::vector<Eigen::Vector3d> ordered_points =
+      (points != nullptr) ? m_order.values_to_internal(*points) : std::vector<Eigen::Vector3d>();
     m_L.makeCompressed();
     m_Lt.makeCompressed();
     m_Lr = Sp_row_matrix(m_L);
@@ -579,7 +689,8 @@ public:
     if(options.strategy == Envelope_strategy::PCG_two_level) {
       std::vector<std::size_t> adj_ptr(std::size_t(n) + 1);
       for(std::size_t i = 0; i <= std::size_t(n); ++i) adj_ptr[i] = i * m_k;
-      m_two_level.build(m_L, adj_ptr, m_neighbors, options);
+      m_two_level.build(m_L, adj_ptr, m_neighbors, options,
+                        points != nullptr ? &ordered_points : nullptr);
       return;
     }
     m_Aupper = SpMat(m_Lt * m_L).triangularView<Eigen::Upper>();
@@ -596,6 +707,30 @@ public:
   Eigen::VectorXd interpolate(const std::vector<std::size_t>& anchors,
                               const Eigen::VectorXd& f, double m = 0.,
                               const Eigen::VectorXd* initial_guess = nullptr)
+  {
+    const Eigen::Index n = m_L.rows();
+    if(f.size() != n)
+      throw std::invalid_argument("Envelope_solver::interpolate: f has the wrong size");
+    if(m_order.is_identity())
+      return interpolate_in_internal_order(anchors, f, m, initial_guess);
+    std::vector<std::size_t> a(anchors.size());
+    for(std::size_t t = 0; t < anchors.size(); ++t) {
+      if(anchors[t] >= static_cast<std::size_t>(n))
+        throw std::out_of_range("Envelope_solver::interpolate: anchor index");
+      a[t] = m_order.new_index(anchors[t]);
+    }
+    Eigen::VectorXd guess;
+    if(initial_guess != nullptr && initial_guess->size() == n)
+      guess = m_order.rows_to_internal(*initial_guess);
+    const Eigen::VectorXd g = interpolate_in_internal_order(
+      a, m_order.rows_to_internal(f), m, guess.size() ? &guess : nullptr);
+    return m_order.rows_to_external(g);
+  }
+
+private:
+  Eigen::VectorXd interpolate_in_internal_order(const std::vector<std::size_t>& anchors,
+                                                const Eigen::VectorXd& f, double m,
+                                                const Eigen::VectorXd* initial_guess)
   {
     const Eigen::Index n = m_L.rows();
     m_report = Envelope_solve_report();
@@ -668,6 +803,7 @@ public:
     return g;
   }
 
+public:
   const Envelope_solve_report& last_report() const { return m_report; }
   const Envelope_solver_options& options() const { return m_options; }
   /// σ of the preconditioner (absolute).
@@ -676,6 +812,7 @@ public:
   const Sparse_cholesky& cholesky() const { return m_cholesky; }
   /// PCG_two_level: number of coarse unknowns.
   Eigen::Index coarse_size() const { return m_two_level.coarse_size(); }
+  const Two_level_preconditioner& two_level() const { return m_two_level; }
 
 private:
   static void mask(Eigen::VectorXd& v, const std::vector<char>& is_anchor)
@@ -817,7 +954,8 @@ private:
     return g;
   }
 
-  SpMat m_L, m_Lt, m_Aupper;
+  Locality_order m_order;     // internal order of the points (identity without points)
+  SpMat m_L, m_Lt, m_Aupper;  // in internal order
   Sp_row_matrix m_Lr, m_Ltr; // row-major L and Lᵀ for the (parallel) products
   Two_level_preconditioner m_two_level;
   std::vector<std::size_t> m_neighbors;
@@ -893,18 +1031,28 @@ public:
     factorize();
   }
 
+  /// With `points` (size n), the solver works internally on the points sorted along a
+  /// Morton curve (faster sparse products) and the coarse space of the iterative mode
+  /// reproduces linear functions (`Two_level_settings::linear_coarse_space`); results
+  /// are in the caller's order.
   Reconstruction_solver(const SpMat& L, double tau, Reconstruction_mode mode,
-                        const Reconstruction_solver_options& options = Reconstruction_solver_options())
-    : m_Lt(L.transpose()), m_tau2(tau * tau), m_mode(mode), m_options(options),
-      m_cholesky(options.ordering)
+                        const Reconstruction_solver_options& options = Reconstruction_solver_options(),
+                        const std::vector<Eigen::Vector3d>* points = nullptr)
+    : m_tau2(tau * tau), m_mode(mode), m_options(options), m_cholesky(options.ordering)
   {
     if(L.rows() != L.cols())
       throw std::invalid_argument("Reconstruction_solver: L must be square");
+    if(points != nullptr && Eigen::Index(points->size()) == L.rows()) {
+      m_order = Locality_order(*points);
+      m_points = m_order.values_to_internal(*points);
+    }
+    const SpMat Li = m_order.permute_matrix(L);
+    m_Lt = Li.transpose();
     m_Lt.makeCompressed();
     if(mode == Reconstruction_mode::Factorized)
       factorize();
     else
-      setup_iterative(L);
+      setup_iterative(Li);
   }
 
   /// U with (LᵀL + τ² I) U = Lᵀ R (Factorized: exact; Iterative: PCG to the tolerance
@@ -935,9 +1083,9 @@ public:
       m_report = Reconstruction_solve_report();
       return Eigen::MatrixXd();
     }
-    Row_block R = rhs, B;
+    Row_block R = m_order.rows_to_internal(rhs), B;
     sparse_times_block(m_Ltr, R, B, m_options.parallel);
-    return solve_block(B, tolerance, initial_guess);
+    return solve_block_in_caller_order(B, tolerance, initial_guess);
   }
 
   Eigen::MatrixXd solve_normal_iterative(const Eigen::MatrixXd& B, double tolerance,
@@ -947,22 +1095,27 @@ public:
       m_report = Reconstruction_solve_report();
       return Eigen::MatrixXd();
     }
-    return solve_block(Row_block(B), tolerance, initial_guess);
+    return solve_block_in_caller_order(Row_block(m_order.rows_to_internal(B)), tolerance, initial_guess);
   }
 
   /// Exact solve whatever the mode (factorises on first use).
   Eigen::MatrixXd solve_factorized(const Eigen::MatrixXd& rhs) const
   {
-    return solve_normal_factorized(Eigen::MatrixXd(m_Lt * rhs));
+    if(rhs.rows() != m_Lt.cols()) {
+      m_report = Reconstruction_solve_report();
+      return Eigen::MatrixXd();
+    }
+    return m_order.rows_to_external(
+      solve_normal_factorized_internal(Eigen::MatrixXd(m_Lt * m_order.rows_to_internal(rhs))));
   }
 
   Eigen::MatrixXd solve_normal_factorized(const Eigen::MatrixXd& B) const
   {
-    m_report = Reconstruction_solve_report();
-    if(!factorize()) return Eigen::MatrixXd();
-    Eigen::MatrixXd X = m_cholesky.solve(B);
-    m_report.success = X.size() > 0;
-    return X;
+    if(B.rows() != m_Lt.cols()) {
+      m_report = Reconstruction_solve_report();
+      return Eigen::MatrixXd();
+    }
+    return m_order.rows_to_external(solve_normal_factorized_internal(m_order.rows_to_internal(B)));
   }
 
   /// Makes the factorisation of LᵀL + τ² I now (no-op if done); false on failure.
@@ -996,6 +1149,27 @@ public:
   const Sparse_cholesky& cholesky() const { return m_cholesky; }
 
 private:
+  // B (and the result) in internal order.
+  Eigen::MatrixXd solve_normal_factorized_internal(const Eigen::MatrixXd& B) const
+  {
+    m_report = Reconstruction_solve_report();
+    if(!factorize()) return Eigen::MatrixXd();
+    Eigen::MatrixXd X = m_cholesky.solve(B);
+    m_report.success = X.size() > 0;
+    return X;
+  }
+
+  // B in internal order, the initial guess and the result in the caller's order.
+  Eigen::MatrixXd solve_block_in_caller_order(const Row_block& B, double tolerance,
+                                              const Eigen::MatrixXd* initial_guess) const
+  {
+    Eigen::MatrixXd guess;
+    if(initial_guess != nullptr && initial_guess->rows() == B.rows() && initial_guess->cols() == B.cols())
+      guess = m_order.rows_to_internal(*initial_guess);
+    const Eigen::MatrixXd U = solve_block(B, tolerance, guess.size() ? &guess : nullptr);
+    return U.size() ? m_order.rows_to_external(U) : U;
+  }
+
   bool setup_iterative_lazily() const
   {
     if(!m_two_level) setup_iterative(SpMat(m_Lt.transpose()));
@@ -1023,7 +1197,8 @@ private:
       ptr[std::size_t(i) + 1] = adj.size();
     }
     m_two_level.reset(new Two_level_preconditioner());
-    m_two_level_ok = m_two_level->build(L, ptr, adj, m_options) && m_two_level->set_shift(m_tau2);
+    m_two_level_ok = m_two_level->build(L, ptr, adj, m_options, m_points.empty() ? nullptr : &m_points) &&
+                     m_two_level->set_shift(m_tau2);
   }
 
   Eigen::MatrixXd solve_block(const Row_block& B, double tolerance,
@@ -1055,14 +1230,16 @@ private:
     m_report.success = rep.converged;
     if(!rep.converged && m_options.factorized_fallback) {
       const int its = rep.iterations;
-      Eigen::MatrixXd U = solve_normal_factorized(Eigen::MatrixXd(B));
+      Eigen::MatrixXd U = solve_normal_factorized_internal(Eigen::MatrixXd(B));
       m_report.iterations = its;
       return U;
     }
     return Eigen::MatrixXd(X);
   }
 
-  SpMat m_Lt;
+  Locality_order m_order;                 // internal order (identity without points)
+  std::vector<Eigen::Vector3d> m_points;  // in internal order, for the coarse space
+  SpMat m_Lt;                             // in internal order
   double m_tau2 = 0.;
   Reconstruction_mode m_mode = Reconstruction_mode::Factorized;
   Reconstruction_solver_options m_options;
