@@ -304,34 +304,38 @@ static void table1_run(const Row& row, bool bilateral, FILE* out)
     std::fprintf(out, "lbd %.6f\n", now() - t);
   }
 
-  // Whole chain: normals (jet + MST), compute(), reconstruct from the residue.
-  const double t_chain = now();
+  // The CGAL peer of the normal estimation: jet_estimate_normals + mst_orient_normals
+  // (the normals for bilateral_smooth_point_set below).
   double t_mst = 0;
+  t = now();
   std::vector<Vector> normals = oriented_normals(P, k, &t_mst);
-  const double t_normals = now() - t_chain;
+  std::fprintf(out, "cgal_normals %.6f\n", now() - t);
   std::fprintf(out, "mst %.6f\n", t_mst);
 
-  // Stage boundaries inside compute() from the progress callback (reported from the
-  // calling thread): 0.15 local geometry (kNN + frames), 0.2 structure measure, 0.3
-  // isotropic L, 0.4 feature-aware L (and the signal), 1.0 decomposition.
-  const double marks[4] = {0.15, 0.2, 0.3, 0.4};
-  double stamp[4] = {0, 0, 0, 0};
+  // Whole chain: compute() (which estimates the normals itself), reconstruct from the
+  // residue.  Stage boundaries inside compute() from the progress callback (reported
+  // from the calling thread): 0.1 local geometry (kNN + frames), 0.15 normals (jet fit +
+  // spanning-tree orientation), 0.2 structure measure, 0.3 isotropic L, 0.4
+  // feature-aware L (and the signal), 1.0 decomposition.
+  const double marks[5] = {0.1, 0.15, 0.2, 0.3, 0.4};
+  double stamp[5] = {0, 0, 0, 0, 0};
   std::vector<double> level_end; // one report per extracted IMF after 0.4
   const std::function<bool(double)> cb = [&](double p) {
-    for (int i = 0; i < 4; ++i)
+    for (int i = 0; i < 5; ++i)
       if (stamp[i] == 0 && p >= marks[i] - 1e-12)
         stamp[i] = now();
-    if (stamp[3] != 0 && p > 0.4 + 1e-9)
+    if (stamp[4] != 0 && p > 0.4 + 1e-9)
       level_end.push_back(now());
     return true;
   };
   EMD::Point_set_mode_decomposition<Tag> dec;
-  const double t_compute0 = now();
+  const double t_chain = now();
+  const double t_compute0 = t_chain;
   dec.compute(items, k,
-              EMD::parameters::number_of_imfs(
-                unsigned(row.imfs),
-                CGAL::parameters::point_map(pm).normal_map(CGAL::make_property_map(normals)).callback(cb)));
+              EMD::parameters::number_of_imfs(unsigned(row.imfs),
+                                              CGAL::parameters::point_map(pm).callback(cb)));
   const double t_compute1 = now();
+  const double t_normals = stamp[1] - stamp[0];
   const std::vector<double> residue = dec.residue();
   const double t_rec0 = now();
   const std::vector<Eigen::Vector3d> rec = dec.reconstruct(residue);
@@ -341,12 +345,12 @@ static void table1_run(const Row& row, bool bilateral, FILE* out)
   std::fprintf(out, "normals %.6f\n", t_normals);
   std::fprintf(out, "compute %.6f\n", t_compute1 - t_compute0);
   std::fprintf(out, "st_geometry %.6f\n", stamp[0] - t_compute0);
-  std::fprintf(out, "st_sm %.6f\n", stamp[1] - stamp[0]);
-  std::fprintf(out, "st_l %.6f\n", stamp[2] - stamp[1]);
-  std::fprintf(out, "st_ld %.6f\n", stamp[3] - stamp[2]);
-  std::fprintf(out, "emd %.6f\n", t_compute1 - stamp[3]);
+  std::fprintf(out, "st_sm %.6f\n", stamp[2] - stamp[1]);
+  std::fprintf(out, "st_l %.6f\n", stamp[3] - stamp[2]);
+  std::fprintf(out, "st_ld %.6f\n", stamp[4] - stamp[3]);
+  std::fprintf(out, "emd %.6f\n", t_compute1 - stamp[4]);
   for (std::size_t l = 0; l < level_end.size() && l < 3; ++l)
-    std::fprintf(out, "level%zu %.6f\n", l + 1, level_end[l] - (l ? level_end[l - 1] : stamp[3]));
+    std::fprintf(out, "level%zu %.6f\n", l + 1, level_end[l] - (l ? level_end[l - 1] : stamp[4]));
   std::fprintf(out, "rec %.6f\n", t_rec1 - t_rec0);
   std::fprintf(out, "total %.6f\n", total);
   std::fprintf(out, "imfs_found %.0f\n", double(dec.number_of_imfs()));
@@ -405,16 +409,18 @@ static int table1_main(int runs, const std::vector<long>& row_ids, long max_poin
               "  LBD   = point_set_laplacian_matrix() with the D map (feature-aware, Eq. 17), alone\n"
               "  EMD   = decomposition stage inside compute(): extrema, envelope solves, shock filter\n"
               "          (from the end of its L_D assembly to its return; excludes SM and L)\n"
-              "  Total = whole chain: jet+MST normals + compute() (kNN, frames, SM, L, L_D, signal,\n"
-              "          decomposition) + first reconstruct() from the residue (iterative solve)\n"
+              "  Total = whole chain: compute() (kNN, frames, normals (jet fit + spanning tree), SM, L,\n"
+              "          L_D, signal, decomposition) + first reconstruct() from the residue (iterative)\n"
+              "  norm  = the normals inside compute(); cgalN = CGAL jet_estimate_normals + mst_orient_normals\n"
+              "          on the same cloud (not part of Total)\n"
               "  Resyn = synthesize(new phi) + reconstruct() after prepare_resynthesis() (Eq. 23)\n"
               "  x     = paper Total / our Total;  /jet, /bil = our Total / CGAL jet_smooth_point_set,\n"
               "          bilateral_smooth_point_set (sharpness 25, 1 iteration, given the normals),\n"
               "          same cloud, same k, same run (median of per-run ratios)\n"
               "  MiB   = peak resident memory of the row's child (VmHWM)\n\n");
-  std::printf("%-10s %7s %3s %3s | %7s %7s %7s %7s %7s | %7s %7s %7s %7s | %6s %6s %6s %6s | %6s %6s %6s | %6s\n",
+  std::printf("%-10s %7s %3s %3s | %7s %7s %7s %7s %7s | %7s %7s %7s %7s | %6s %6s %6s %6s %6s | %6s %6s %6s | %6s\n",
               "Fig", "#P", "IMF", "NB", "SM", "LB", "LBD", "EMD", "Total", "pSM", "pLB", "pEMD",
-              "pTotal", "x", "Resyn", "Rec", "norm", "jet", "/jet", "/bil", "MiB");
+              "pTotal", "x", "Resyn", "Rec", "norm", "cgalN", "jet", "/jet", "/bil", "MiB");
   struct Summary { long n; double total, paper, resynth; };
   std::vector<Summary> summary;
   for (std::size_t r = 0; r < sizeof(table1_rows) / sizeof(table1_rows[0]); ++r) {
@@ -434,21 +440,24 @@ static int table1_main(int runs, const std::vector<long>& row_ids, long max_poin
     }
     auto m = [&](const char* key) { return res.count(key) ? median(res[key]) : std::nan(""); };
     const double total = m("total");
-    std::printf("%-10s %7ld %3ld %3ld | %7.3f %7.3f %7.3f %7.3f %7.3f | %7.2f %7.2f %7.2f %7.2f | %6.1f %6.3f %6.3f %6.3f | %6.3f %6.2f %6.2f | %6.0f\n",
+    std::printf("%-10s %7ld %3ld %3ld | %7.3f %7.3f %7.3f %7.3f %7.3f | %7.2f %7.2f %7.2f %7.2f | %6.1f %6.3f %6.3f %6.3f %6.3f | %6.3f %6.2f %6.2f | %6.0f\n",
                 row.fig, row.n, row.imfs, row.k, m("sm"), m("lb"), m("lbd"), m("emd"), total,
                 row.sm, row.lb, row.emd, row.total, row.total / total, m("resynth"), m("rec"),
-                m("normals"), m("jet"), m("total_over_jet"), m("total_over_bilateral"), m("peak_mib"));
+                m("normals"), m("cgal_normals"), m("jet"), m("total_over_jet"), m("total_over_bilateral"),
+                m("peak_mib"));
     if (m("imfs_found") < double(row.imfs))
       std::printf("           note: only %.0f of %ld IMFs extracted (too few extrema)\n", m("imfs_found"), row.imfs);
     summary.push_back({row.n, total, row.total, m("resynth")});
     if (row.n == 165954)
-      std::printf("           stages of the chain at %ld (median s): normals %.3f (of which MST orientation %.3f) | compute(): kNN+frames %.3f, "
+      std::printf("           stages of the chain at %ld (median s): compute(): kNN+frames %.3f, normals %.3f, "
                   "SM %.3f, L %.3f, L_D+signal %.3f, decomposition %.3f | first reconstruct (iterative) %.3f"
                   " | prepare_resynthesis (factorise, once) %.3f | re-synthesis %.3f\n"
+                  "           CGAL peer of the normals: jet_estimate_normals + mst_orient_normals %.3f (of which MST %.3f)\n"
                   "           decomposition per IMF level (the first includes the envelope solver set-up): "
                   "%.3f, %.3f, %.3f\n",
-                  row.n, m("normals"), m("mst"), m("st_geometry"), m("st_sm"), m("st_l"), m("st_ld"), m("emd"),
-                  m("rec"), m("prepare"), m("resynth"), m("level1"), m("level2"), m("level3"));
+                  row.n, m("st_geometry"), m("normals"), m("st_sm"), m("st_l"), m("st_ld"), m("emd"),
+                  m("rec"), m("prepare"), m("resynth"), m("cgal_normals"), m("mst"), m("level1"), m("level2"),
+                  m("level3"));
     std::fflush(stdout);
   }
   std::printf("\nTargets (Table 1):\n");

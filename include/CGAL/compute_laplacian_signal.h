@@ -21,17 +21,26 @@ namespace CGAL {
 namespace Point_set_EMD_3 {
 namespace internal {
 
-/// The normals of Eq. 2: the user's `normal_map` when given, otherwise estimated
-/// by jet fitting and oriented by a minimum spanning tree (both CGAL's).
-template <typename ConcurrencyTag, typename PointRange, typename NamedParameters>
-std::vector<Vec3> signal_normals(const PointRange& points, const Local_points& cloud,
-                                 unsigned int k, const NamedParameters& np)
+/// The user's normals for Eq. 2 (`normal_map`), checked and normalised; empty when
+/// the user gives none.
+template <typename PointRange, typename NamedParameters>
+std::vector<Vec3> given_normals(const PointRange& points, const NamedParameters& np)
 {
   if constexpr (!CGAL::parameters::is_default_parameter<NamedParameters,
                                                         CGAL::internal_np::normal_t>::value)
     return read_normals(points, CGAL::parameters::get_parameter(np, CGAL::internal_np::normal_map));
   else
-    return estimate_oriented_normals<ConcurrencyTag>(cloud, k);
+    return std::vector<Vec3>();
+}
+
+/// The normals of the signal: `given` (from `given_normals()`) unless it is empty,
+/// else estimated over the k-neighbourhoods of `g` (see `estimate_oriented_normals()`).
+template <typename ConcurrencyTag>
+std::vector<Vec3> signal_normals(std::vector<Vec3> given, const Local_geometry& g)
+{
+  if (!given.empty())
+    return given;
+  return estimate_oriented_normals<ConcurrencyTag>(g.cloud, g.neighborhood);
 }
 
 } // namespace internal
@@ -52,9 +61,13 @@ std::vector<Vec3> signal_normals(const PointRange& points, const Local_points& c
    h the mean spacing, is invariant under scaling.
 
    The normals are read from `normal_map` when it is given. Otherwise they are
-   estimated with `CGAL::jet_estimate_normals()` over the same `k` neighbours and
-   oriented with `CGAL::mst_orient_normals()`, whose seed is the highest point,
-   oriented upwards: closed surfaces get outward normals.
+   estimated as `CGAL::jet_estimate_normals()` followed by `CGAL::mst_orient_normals()`
+   with the same `k` compute them (a degree-2 jet fit over each point and its `k`
+   neighbours; a minimum spanning tree of the neighbour graph weighted by
+   1 - |n_i · n_j|, grown from the highest point, oriented upwards: closed surfaces
+   get outward normals), but over the neighbourhoods the function computes anyway and
+   with an array-based spanning tree: at 166k points and k = 15, 0.9 s instead of
+   2.3 s for the two CGAL calls.
 
    \tparam ConcurrencyTag `CGAL::Sequential_tag` or `CGAL::Parallel_tag`.
    \tparam PointRange a model of `ConstRange`.
@@ -122,8 +135,7 @@ bool compute_laplacian_signal(const PointRange& points, unsigned int k,
 
   EMD::internal::Local_points cloud = EMD::internal::read_points(points, point_map);
   EMD::internal::check_point_set(cloud, k);
-  const std::vector<EMD::internal::Vec3> normals =
-    EMD::internal::signal_normals<ConcurrencyTag>(points, cloud, k, np);
+  std::vector<EMD::internal::Vec3> given = EMD::internal::given_normals(points, np);
 
   EMD::internal::Progress progress(EMD::internal::callback_parameter(np));
   EMD::internal::Local_geometry geometry;
@@ -131,6 +143,8 @@ bool compute_laplacian_signal(const PointRange& points, unsigned int k,
   if (!EMD::internal::build_local_geometry<ConcurrencyTag>(std::move(cloud), k, geometry,
                                                           progress, 0.0, 0.5))
     return false;
+  const std::vector<EMD::internal::Vec3> normals =
+    EMD::internal::signal_normals<ConcurrencyTag>(std::move(given), geometry);
   if (!EMD::internal::laplacian<ConcurrencyTag>(geometry, alpha, {}, L, progress, 0.5, 1.0))
     return false;
   const std::vector<double> f = EMD::internal::laplacian_signal(geometry, L, normals);

@@ -105,8 +105,10 @@ public:
      |L_ii|; the paper's 0.01 refers to its own, unnormalised L: with ours, 0.01 lets
      the points drift by about 2 h at low frequency on a noisy cube, 0.1 by 0.6 h),
      `alpha` and `theta` (defaults as in `CGAL::point_set_laplacian_matrix()` and
-     `CGAL::compute_structure_measure()`), `solver_tolerance` (default 1e-8: relative
-     residual of the iterative envelope solves).
+     `CGAL::compute_structure_measure()`), `solver_tolerance` (default 1e-6: relative
+     residual of the iterative envelope solves; measured against the exact direct solve,
+     a relative 2-norm difference of about 1e-6 to 1.5e-5, documented bound 1e-4 and
+     tested; 1e-8 gives about 1e-8 and costs about 30 % more envelope iterations).
 
      \return `true` on completion, `false` if the callback cancelled.
      \throw Invalid_input as the foundation functions, and for out-of-range parameters.
@@ -129,11 +131,15 @@ public:
 
     internal::Local_points cloud = internal::read_points(points, NP_helper::get_const_point_map(points, np));
     internal::check_point_set(cloud, k);
-    std::vector<Vector> normals = internal::signal_normals<ConcurrencyTag>(points, cloud, k, np);
+    std::vector<Vector> given = internal::given_normals(points, np);
 
     internal::Progress progress(internal::callback_parameter(np));
     auto geometry = std::make_shared<internal::Local_geometry>();
-    if (!internal::build_local_geometry<ConcurrencyTag>(std::move(cloud), k, *geometry, progress, 0.0, 0.15))
+    if (!internal::build_local_geometry<ConcurrencyTag>(std::move(cloud), k, *geometry, progress, 0.0, 0.1))
+      return false;
+    std::vector<Vector> normals = internal::signal_normals<ConcurrencyTag>(std::move(given), *geometry);
+    progress.enter_stage(0.1, 0.15);
+    if (!progress.report(1.0))
       return false;
     std::vector<double> D;
     progress.enter_stage(0.15, 0.2);
@@ -165,7 +171,7 @@ public:
       s.mean == Mean_envelope::SHOCK_FILTER
         ? internal::shock_structure_measure(geometry->neighborhood, D)
         : std::vector<double>();
-    if (!internal::decompose_signal<ConcurrencyTag>(geometry->neighborhood, L_envelope, f, D_shock, sign, s, scale,
+    if (!internal::decompose_signal<ConcurrencyTag>(geometry->neighborhood, geometry->cloud.local, L_envelope, f, D_shock, sign, s, scale,
                                     result, progress, 0.4, 1.0))
       return false;
 
@@ -242,6 +248,9 @@ public:
     const auto& cloud = m_geometry->cloud;
     const std::size_t n = size();
     prepare_reconstruction();
+#ifdef CGAL_POINT_SET_EMD_3_TRACE_SOLVES
+    const auto trace_t0 = std::chrono::steady_clock::now();
+#endif
     // L P' = diag(f') N with P' = P + U:  L U = diag(f') N - δ,  δ = L P.
     Eigen::MatrixXd rhs(Eigen::Index(n), 3);
     for (std::size_t i = 0; i < n; ++i)
@@ -253,6 +262,9 @@ public:
       // Warm start from the previous displacement.
       U = m_reconstruction->solve(rhs, m_last_displacement.rows() == rhs.rows() ? &m_last_displacement
                                                                              : nullptr);
+#ifdef CGAL_POINT_SET_EMD_3_TRACE_SOLVES
+      std::fprintf(stderr, "reconstruct: %d its, coarse %ld, %.3f s\n", m_reconstruction->last_report().iterations, long(m_reconstruction->coarse_size()), std::chrono::duration<double>(std::chrono::steady_clock::now() - trace_t0).count());
+#endif
       if (!m_reconstruction->last_report().success)
         throw Numerical_failure("the reconstruction (Eq. 12) did not converge");
     }
@@ -284,7 +296,8 @@ private:
       internal::Reconstruction_solver_options options;
       options.parallel = internal::is_parallel<ConcurrencyTag>;
       m_reconstruction = std::make_unique<internal::Reconstruction_solver>(
-        Eigen::SparseMatrix<double>(m_L), m_tau, internal::Reconstruction_mode::Iterative, options);
+        Eigen::SparseMatrix<double>(m_L), m_tau, internal::Reconstruction_mode::Iterative, options,
+        &m_geometry->cloud.local);
       if (m_reconstruction->info() != Eigen::Success) {
         m_reconstruction.reset();
     m_last_displacement.resize(0, 3);
@@ -317,7 +330,7 @@ private:
     s.gamma = choose_parameter(get_parameter(np, EMD::internal_np::gamma), 6.0);
     s.sign_smoothing_iterations = internal::count_parameter(
       np, EMD::internal_np::sign_smoothing_iterations, "sign_smoothing_iterations", 10, 0, 1000);
-    s.solver_tolerance = choose_parameter(get_parameter(np, EMD::internal_np::solver_tolerance), 1e-8);
+    s.solver_tolerance = choose_parameter(get_parameter(np, EMD::internal_np::solver_tolerance), 1e-6);
     if (!(s.sd_threshold > 0 && std::isfinite(s.sd_threshold)))
       throw Invalid_input("sd_threshold must be finite and positive");
     if (!(s.mu >= 0 && std::isfinite(s.mu)))
