@@ -506,7 +506,7 @@ static int scaling_main(int runs, int large_runs, std::vector<long> sizes, long 
   const unsigned k = 15;
   const double mem_limit_mib = 16.0 * 1024, time_limit_s = 600;
   std::printf("\nScaling: emd_smooth_point_set<Parallel_tag>(k = 15, number_of_imfs = 1), includes "
-              "jet+MST normals, decomposition and reconstruction; jet = CGAL::jet_smooth_point_set "
+              "its normals (jet fit + spanning tree), decomposition and reconstruction; jet = CGAL::jet_smooth_point_set "
               "(k = 15) on the same cloud in the same child; median of %d runs; each size in its own "
               "child process (sizes above 250k: %d run(s), --large-runs); MiB = peak resident memory of the child (VmHWM, after the EMD run)\n\n",
               runs, large_runs);

@@ -292,6 +292,11 @@ public:
 private:
   void prepare_reconstruction()
   {
+#ifdef CGAL_POINT_SET_EMD_3_TRACE_SOLVES
+    const auto trace_t0 = std::chrono::steady_clock::now();
+    struct Trace_end { std::chrono::steady_clock::time_point t0; ~Trace_end() {
+      std::fprintf(stderr, "prepare_reconstruction %.3f s\n", std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count()); } } trace_end{trace_t0};
+#endif
     if (!m_reconstruction) {
       internal::Reconstruction_solver_options options;
       options.parallel = internal::is_parallel<ConcurrencyTag>;

@@ -40,6 +40,21 @@ typedef Eigen::SparseMatrix<double, Eigen::RowMajor, int> Sp_row_matrix;
 /// n x r block of vectors, row-major so that one sparse row meets all r columns at once.
 typedef Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> Row_block;
 
+/// Aᵀ in row-major storage: the same three arrays as the compressed column-major A,
+/// copied without any transposition work.
+inline Sp_row_matrix row_major_transpose(const Eigen::SparseMatrix<double, Eigen::ColMajor, int>& A)
+{
+  Eigen::SparseMatrix<double, Eigen::ColMajor, int> Ac;
+  const Eigen::SparseMatrix<double, Eigen::ColMajor, int>* a = &A;
+  if(!A.isCompressed()) { Ac = A; Ac.makeCompressed(); a = &Ac; }
+  Sp_row_matrix B(a->cols(), a->rows());
+  B.resizeNonZeros(a->nonZeros());
+  std::copy(a->outerIndexPtr(), a->outerIndexPtr() + a->outerSize() + 1, B.outerIndexPtr());
+  std::copy(a->innerIndexPtr(), a->innerIndexPtr() + a->nonZeros(), B.innerIndexPtr());
+  std::copy(a->valuePtr(), a->valuePtr() + a->nonZeros(), B.valuePtr());
+  return B;
+}
+
 /// Y = M X  (+ diag ∘ V when `diag` is given; V = X if `V` is nullptr), rows i with
 /// mask[i] != 0 set to zero.  M: compressed row-major sparse; X, V, Y: row-major n x r
 /// blocks (Y must not alias X or V).
@@ -664,18 +679,23 @@ public:
     if(m_k * static_cast<std::size_t>(n) != neighbors.size())
       throw std::invalid_argument("Envelope_solver: neighbors must have n*k entries");
     if(points != nullptr && Eigen::Index(points->size()) != n) points = nullptr;
+#ifdef CGAL_POINT_SET_EMD_3_TRACE_SOLVES
+    const auto tc0 = std::chrono::steady_clock::now();
+#endif
     if(points != nullptr) m_order = Locality_order(*points);
-    m_L = m_order.permute_matrix(L);
-    m_Lt = m_L.transpose();
+#ifdef CGAL_POINT_SET_EMD_3_TRACE_SOLVES
+    const auto tc1 = std::chrono::steady_clock::now();
+#endif
+    m_L = m_order.permute_matrix(L, options.parallel);
+#ifdef CGAL_POINT_SET_EMD_3_TRACE_SOLVES
+    const auto tc2 = std::chrono::steady_clock::now();
+#endif
     m_neighbors = m_order.neighbors_to_internal(neighbors, m_k);
     const std::vector<Eigen::Vector3d> ordered_points =
       (points != nullptr) ? m_order.values_to_internal(*points) : std::vector<Eigen::Vector3d>();
     m_L.makeCompressed();
-    m_Lt.makeCompressed();
-    m_Lr = Sp_row_matrix(m_L);
-    m_Ltr = Sp_row_matrix(m_L.transpose());
-    m_Lr.makeCompressed();
-    m_Ltr.makeCompressed();
+    m_Lr = Sp_row_matrix(m_L);         // L, row-major
+    m_Ltr = row_major_transpose(m_L);  // Lᵀ, row-major (the arrays of L)
 
     m_diagA = Eigen::VectorXd::Zero(n); // diag(LᵀL) = squared column norms of L
     for(Eigen::Index j = 0; j < n; ++j)
@@ -683,6 +703,12 @@ public:
         m_diagA[j] += it.value() * it.value();
     m_mean_diag = (n > 0) ? m_diagA.mean() : 1.;
     if(!(m_mean_diag > 0.)) m_mean_diag = 1.;
+#ifdef CGAL_POINT_SET_EMD_3_TRACE_SOLVES
+    const auto tc3 = std::chrono::steady_clock::now();
+    std::fprintf(stderr, "envelope solver: morton %.3f permute %.3f copies %.3f\n",
+                 std::chrono::duration<double>(tc1 - tc0).count(), std::chrono::duration<double>(tc2 - tc1).count(),
+                 std::chrono::duration<double>(tc3 - tc2).count());
+#endif
 
     if(options.strategy == Envelope_strategy::PCG_jacobi)
       return;
@@ -693,8 +719,7 @@ public:
                         points != nullptr ? &ordered_points : nullptr);
       return;
     }
-    m_Aupper = SpMat(m_Lt * m_L).triangularView<Eigen::Upper>();
-    m_Aupper.makeCompressed();
+    m_Aupper = normal_matrix_upper();
     if(options.strategy == Envelope_strategy::PCG_shifted_cholesky)
       setup_preconditioner();
     if(options.strategy == Envelope_strategy::Direct)
@@ -787,10 +812,8 @@ private:
       g = solve_pcg(is_anchor, fhat, mean_anchor, D, b, initial_guess);
       if(!m_report.success && m_options.direct_fallback) {
         if(!m_direct_ready) {
-          if(m_Aupper.size() == 0) {
-            m_Aupper = SpMat(m_Lt * m_L).triangularView<Eigen::Upper>();
-            m_Aupper.makeCompressed();
-          }
+          if(m_Aupper.size() == 0)
+            m_Aupper = normal_matrix_upper();
           setup_direct();
         }
         const int its = m_report.iterations;
@@ -815,6 +838,15 @@ public:
   const Two_level_preconditioner& two_level() const { return m_two_level; }
 
 private:
+  // upper triangle of LᵀL (only the direct strategies need it)
+  SpMat normal_matrix_upper() const
+  {
+    const SpMat Lt = m_L.transpose();
+    SpMat A = SpMat(Lt * m_L).triangularView<Eigen::Upper>();
+    A.makeCompressed();
+    return A;
+  }
+
   static void mask(Eigen::VectorXd& v, const std::vector<char>& is_anchor)
   {
     for(Eigen::Index i = 0; i < v.size(); ++i)
@@ -955,7 +987,7 @@ private:
   }
 
   Locality_order m_order;     // internal order of the points (identity without points)
-  SpMat m_L, m_Lt, m_Aupper;  // in internal order
+  SpMat m_L, m_Aupper;  // in internal order
   Sp_row_matrix m_Lr, m_Ltr; // row-major L and Lᵀ for the (parallel) products
   Two_level_preconditioner m_two_level;
   std::vector<std::size_t> m_neighbors;
@@ -1046,7 +1078,7 @@ public:
       m_order = Locality_order(*points);
       m_points = m_order.values_to_internal(*points);
     }
-    const SpMat Li = m_order.permute_matrix(L);
+    const SpMat Li = m_order.permute_matrix(L, options.parallel);
     m_Lt = Li.transpose();
     m_Lt.makeCompressed();
     if(mode == Reconstruction_mode::Factorized)
@@ -1179,10 +1211,8 @@ private:
   void setup_iterative(const SpMat& L) const
   {
     const Eigen::Index n = L.rows();
-    m_Lr = Sp_row_matrix(L);
-    m_Ltr = Sp_row_matrix(m_Lt);
-    m_Lr.makeCompressed();
-    m_Ltr.makeCompressed();
+    m_Lr = row_major_transpose(m_Lt);  // L, row-major
+    m_Ltr = row_major_transpose(L);    // Lᵀ, row-major
     m_diag = Eigen::VectorXd::Zero(n); // diag(LᵀL) + τ²
     for(Eigen::Index j = 0; j < n; ++j)
       for(Sp_row_matrix::InnerIterator it(m_Ltr, j); it; ++it) m_diag[j] += it.value() * it.value();

@@ -11,6 +11,11 @@
 #include <Eigen/Core>
 #include <Eigen/SparseCore>
 
+#ifdef CGAL_LINKED_WITH_TBB
+#  include <tbb/blocked_range.h>
+#  include <tbb/parallel_for.h>
+#endif
+
 #include <algorithm>
 #include <cmath>
 #include <cstddef>
@@ -69,17 +74,19 @@ public:
   /// B(i, j) = A(old(i), old(j)).
   /// Square A only.  Column j of B is column old(j) of A with its rows renumbered and
   /// sorted: O(nnz log(nnz per column)), no triplets.
-  SpMat permute_matrix(const SpMat& A) const
+  SpMat permute_matrix(const SpMat& A, bool parallel = false) const
   {
     if(is_identity() || A.rows() != A.cols() || std::size_t(A.rows()) != m_old.size()) return A;
-    SpMat Ac = A;
-    Ac.makeCompressed();
-    const Eigen::Index n = Ac.cols();
-    const int* ptr = Ac.outerIndexPtr();
-    const int* idx = Ac.innerIndexPtr();
-    const double* val = Ac.valuePtr();
+    SpMat Ac;
+    const SpMat* a = &A;
+    if(!A.isCompressed()) { Ac = A; Ac.makeCompressed(); a = &Ac; }
+    const SpMat& Ar = *a;
+    const Eigen::Index n = Ar.cols();
+    const int* ptr = Ar.outerIndexPtr();
+    const int* idx = Ar.innerIndexPtr();
+    const double* val = Ar.valuePtr();
     SpMat B(n, n);
-    B.resizeNonZeros(Ac.nonZeros());
+    B.resizeNonZeros(Ar.nonZeros());
     int* bptr = B.outerIndexPtr();
     int* bidx = B.innerIndexPtr();
     double* bval = B.valuePtr();
@@ -88,19 +95,32 @@ public:
       const std::size_t o = m_old[std::size_t(j)];
       bptr[j + 1] = bptr[j] + (ptr[o + 1] - ptr[o]);
     }
-    std::vector<std::pair<int, double>> column;
-    for(Eigen::Index j = 0; j < n; ++j) {
-      const std::size_t o = m_old[std::size_t(j)];
-      column.clear();
-      for(int p = ptr[o]; p < ptr[o + 1]; ++p)
-        column.emplace_back(int(m_new[std::size_t(idx[p])]), val[p]);
-      std::sort(column.begin(), column.end(),
-                [](const std::pair<int, double>& a, const std::pair<int, double>& b) { return a.first < b.first; });
-      for(std::size_t t = 0; t < column.size(); ++t) {
-        bidx[bptr[j] + int(t)] = column[t].first;
-        bval[bptr[j] + int(t)] = column[t].second;
+    // every column is written by one task into its own slots: deterministic
+    auto columns = [&](Eigen::Index b, Eigen::Index e) {
+      std::vector<std::pair<int, double>> column;
+      for(Eigen::Index j = b; j < e; ++j) {
+        const std::size_t o = m_old[std::size_t(j)];
+        column.clear();
+        for(int p = ptr[o]; p < ptr[o + 1]; ++p)
+          column.emplace_back(int(m_new[std::size_t(idx[p])]), val[p]);
+        std::sort(column.begin(), column.end(),
+                  [](const std::pair<int, double>& x, const std::pair<int, double>& y) { return x.first < y.first; });
+        for(std::size_t t = 0; t < column.size(); ++t) {
+          bidx[bptr[j] + int(t)] = column[t].first;
+          bval[bptr[j] + int(t)] = column[t].second;
+        }
       }
+    };
+#ifdef CGAL_LINKED_WITH_TBB
+    if(parallel && n >= 8192) {
+      tbb::parallel_for(tbb::blocked_range<Eigen::Index>(0, n, 4096),
+                        [&](const tbb::blocked_range<Eigen::Index>& r) { columns(r.begin(), r.end()); });
+      return B;
     }
+#else
+    (void)parallel;
+#endif
+    columns(0, n);
     return B;
   }
 
