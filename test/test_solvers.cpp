@@ -6,7 +6,8 @@
 //   documented tolerance: relative 2-norm difference <= 1e-6 at solver tolerance 1e-8,
 //   <= 1e-4 at the decomposition's default tolerance (1e-6), with and without point
 //   coordinates (Morton order, linear coarse space), with dense and sparse anchors;
-// - reconstruction (Eq. 12) by warm-started PCG against the factorised solve,
+// - reconstruction (Eq. 12) by warm-started PCG (two-level, or Jacobi for a large τ)
+//   against the factorised solve,
 //   documented tolerance: relative difference <= 1e-6, and a displacement
 //   difference below 1e-6 h.
 
@@ -180,6 +181,19 @@ static void test_solvers_with_coordinates()
   check((Uw - factorised.solve(1.5 * rhs)).norm() / Uw.norm() < 1e-6,
         "Eq. 12 with coordinates: warm-started re-solve vs factorised (rel.)",
         (Uw - factorised.solve(1.5 * rhs)).norm() / Uw.norm());
+  check(!iterative.uses_jacobi(), "  tau = 0.1 s: the two-level preconditioner is used");
+
+  // emd_smooth_point_set's tau = 0.5 s: the shift is large, Jacobi is chosen.
+  const double tau_smooth = 0.5 * mean_diag;
+  EI::Reconstruction_solver jacobi(L, tau_smooth, EI::Reconstruction_mode::Iterative,
+                                   EI::Reconstruction_solver_options(), &xyz);
+  EI::Reconstruction_solver factorised_smooth(L, tau_smooth);
+  const Eigen::MatrixXd Uj = jacobi.solve(rhs, nullptr), Ufs = factorised_smooth.solve(rhs);
+  check(jacobi.uses_jacobi() && jacobi.last_report().success,
+        "  tau = 0.5 s: Jacobi-preconditioned CG is used and converges (iterations)",
+        jacobi.last_report().iterations);
+  check((Ufs - Uj).norm() / Ufs.norm() < 1e-6, "Eq. 12, tau = 0.5 s, Jacobi: PCG vs factorised (rel.)",
+        (Ufs - Uj).norm() / Ufs.norm());
 }
 
 static std::vector<Point> smoothed(std::vector<Point_with_normal> pwn, bool parallel)

@@ -67,7 +67,9 @@ namespace Point_set_EMD_3 {
    min ||L P' - diag(f') N||² + (τ s)² ||P' - P||², with the same L and normals N as the
    signal, as a displacement P' = P + U from the points (exact under translation).
    (LᵀL + (τ s)² I) U = Lᵀ(diag(f') N - L P) is solved by conjugate gradients with a
-   two-level preconditioner built once, at the first call, to a relative residual of
+   two-level preconditioner built once, at the first call (or with Jacobi alone when
+   τ >= about 0.23, e.g. the 0.5 of `emd_smooth_point_set()`: the shift then keeps the
+   system well conditioned and no coarse space is worth its set-up), to a relative residual of
    1e-8 (measured: 2e-8 to 7e-8 relative to the exact factorised solve), each call
    starting from the previous solution. A user who will try many coefficients φ
    (Eq. 23) calls `prepare_resynthesis()` once: the system is then factorised and

@@ -1009,7 +1009,8 @@ enum class Reconstruction_mode
   /// triangular solves (cheap, exact).  The default, as before.
   Factorized,
   /// PCG with the two-level preconditioner of `Envelope_strategy::PCG_two_level`
-  /// (coarse space over the graph of L); set up in the constructor (cheap).  The
+  /// (coarse space over the graph of L), or with Jacobi alone when τ is large (see
+  /// `Reconstruction_solver_options::jacobi_threshold`); set up in the constructor.  The
   /// factorisation is only made if the factorised path is asked for
   /// (`solve_factorized()`, `factorize()`) or PCG fails with `factorized_fallback`.
   Iterative
@@ -1025,6 +1026,15 @@ struct Reconstruction_solver_options : Two_level_settings
   int max_iterations = 1000;
   /// Iterative: when PCG does not converge, factorise (once) and solve exactly.
   bool factorized_fallback = true;
+  /// Iterative: plain Jacobi-preconditioned CG, with no coarse space to set up, when
+  /// τ² >= jacobi_threshold · mean diag(LᵀL).  The shift then bounds the condition
+  /// number (to about 4 / jacobi_threshold).  Measured at 100k points with
+  /// τ = 0.5 mean|L_ii| (emd_smooth_point_set): 48-57 iterations, 0.35 s per
+  /// reconstruction including the set-up, against 0.8-0.9 s with the two-level
+  /// preconditioner.  At τ = 0.1 mean|L_ii| (the class default; ratio about 0.01) Jacobi
+  /// needs 190 iterations at 166k points, so the two-level preconditioner is kept.
+  /// 0 disables.
+  double jacobi_threshold = 0.05;
 };
 
 /// What the last solve of a `Reconstruction_solver` did.
@@ -1175,9 +1185,11 @@ public:
   Eigen::ComputationInfo info() const
   {
     if(m_mode == Reconstruction_mode::Iterative && !m_factorization_tried)
-      return (m_two_level && m_two_level_ok) ? Eigen::Success : Eigen::NumericalIssue;
+      return (m_iterative_set_up && m_iterative_ok) ? Eigen::Success : Eigen::NumericalIssue;
     return m_cholesky.info();
   }
+  /// Iterative: true if the Jacobi preconditioner was chosen (see `jacobi_threshold`).
+  bool uses_jacobi() const { return m_jacobi; }
   const Sparse_cholesky& cholesky() const { return m_cholesky; }
 
 private:
@@ -1204,8 +1216,8 @@ private:
 
   bool setup_iterative_lazily() const
   {
-    if(!m_two_level) setup_iterative(SpMat(m_Lt.transpose()));
-    return m_two_level_ok;
+    if(!m_iterative_set_up) setup_iterative(SpMat(m_Lt.transpose()));
+    return m_iterative_ok;
   }
 
   void setup_iterative(const SpMat& L) const
@@ -1216,8 +1228,15 @@ private:
     m_diag = Eigen::VectorXd::Zero(n); // diag(LᵀL) + τ²
     for(Eigen::Index j = 0; j < n; ++j)
       for(Sp_row_matrix::InnerIterator it(m_Ltr, j); it; ++it) m_diag[j] += it.value() * it.value();
+    const double mean_diag = (n > 0) ? m_diag.mean() : 0.;
     m_diag.array() += m_tau2;
     m_shift = Eigen::VectorXd::Constant(n, m_tau2);
+    m_iterative_set_up = true;
+    m_jacobi = m_options.jacobi_threshold > 0. && m_tau2 >= m_options.jacobi_threshold * mean_diag;
+    if(m_jacobi) {
+      m_iterative_ok = true;
+      return;
+    }
     // aggregation graph: the off-diagonal pattern of the rows of L (the kNN graph)
     std::vector<std::size_t> ptr(std::size_t(n) + 1, 0), adj;
     adj.reserve(std::size_t(m_Lr.nonZeros()));
@@ -1227,7 +1246,7 @@ private:
       ptr[std::size_t(i) + 1] = adj.size();
     }
     m_two_level.reset(new Two_level_preconditioner());
-    m_two_level_ok = m_two_level->build(L, ptr, adj, m_options, m_points.empty() ? nullptr : &m_points) &&
+    m_iterative_ok = m_two_level->build(L, ptr, adj, m_options, m_points.empty() ? nullptr : &m_points) &&
                      m_two_level->set_shift(m_tau2);
   }
 
@@ -1244,7 +1263,10 @@ private:
     };
     const Eigen::VectorXd inv_diag = m_diag.cwiseInverse();
     auto apply_P = [&](const Row_block& r, Row_block& out) {
-      m_two_level->apply(r, out, apply_A, inv_diag, nullptr);
+      if(m_jacobi)
+        out.noalias() = inv_diag.asDiagonal() * r;
+      else
+        m_two_level->apply(r, out, apply_A, inv_diag, nullptr);
     };
     Row_block X;
     if(initial_guess != nullptr && initial_guess->rows() == n && initial_guess->cols() == B.cols())
@@ -1279,7 +1301,7 @@ private:
   mutable Sp_row_matrix m_Lr, m_Ltr;
   mutable Eigen::VectorXd m_diag, m_shift;
   mutable std::unique_ptr<Two_level_preconditioner> m_two_level;
-  mutable bool m_two_level_ok = false;
+  mutable bool m_iterative_set_up = false, m_iterative_ok = false, m_jacobi = false;
   mutable Reconstruction_solve_report m_report;
 };
 
