@@ -25,27 +25,56 @@ namespace EI = CGAL::Point_set_EMD_3::internal;
 
 static const unsigned int k = 15;
 
+// The common input of the solver tests: a noisy torus, its decomposition (1 IMF), the
+// isotropic L, the neighbourhoods, the signal and its extrema, the coordinates.
+struct Solver_problem
+{
+  EMD::Point_set_mode_decomposition<CGAL::Sequential_tag> d;
+  Eigen::SparseMatrix<double> L;
+  EI::Neighborhood nb;
+  Eigen::VectorXd f;
+  std::vector<std::size_t> maxima, minima;
+  std::vector<Eigen::Vector3d> xyz;
+  double mean_diag = 0; // mean |L_ii|
+
+  Solver_problem()
+  {
+    std::vector<Point_with_normal> pwn = sample_torus(1.0, 0.4, 0.03);
+    add_gaussian_noise(pwn, 0.005, 3);
+    Indexed_cloud c(pwn);
+    d.compute(c.indices, k, EMD::parameters::number_of_imfs(1, CGAL::parameters::point_map(c.point_map())));
+    L = CGAL::point_set_laplacian_matrix<CGAL::Sequential_tag>(
+      c.indices, k, CGAL::parameters::point_map(c.point_map()));
+    const std::size_t n = c.size();
+    nb.k = k;
+    for (std::size_t i = 0; i < n; ++i)
+      for (std::size_t j : d.neighbors(i)) {
+        nb.index.push_back(j);
+        nb.squared_distance.push_back(0.0);
+      }
+    f = Eigen::Map<const Eigen::VectorXd>(d.signal().data(), Eigen::Index(n));
+    EI::find_extrema(nb, f, maxima, minima);
+    for (std::size_t i = 0; i < n; ++i)
+      xyz.emplace_back(pwn[i].first.x(), pwn[i].first.y(), pwn[i].first.z());
+    for (Eigen::Index i = 0; i < L.rows(); ++i)
+      mean_diag += std::abs(L.coeff(i, i));
+    mean_diag /= double(n);
+  }
+  std::size_t size() const { return std::size_t(f.size()); }
+};
+
 static void test_envelope_and_reconstruction_accuracy()
 {
   std::cout << "Fast solvers against exact solves" << std::endl;
-  std::vector<Point_with_normal> pwn = sample_torus(1.0, 0.4, 0.03);
-  add_gaussian_noise(pwn, 0.005, 3);
-  Indexed_cloud c(pwn);
-  EMD::Point_set_mode_decomposition<CGAL::Sequential_tag> d;
-  d.compute(c.indices, k, EMD::parameters::number_of_imfs(1, CGAL::parameters::point_map(c.point_map())));
-  const std::size_t n = c.size();
-  const Eigen::SparseMatrix<double> L = CGAL::point_set_laplacian_matrix<CGAL::Sequential_tag>(
-    c.indices, k, CGAL::parameters::point_map(c.point_map()));
-  EI::Neighborhood nb;
-  nb.k = k;
-  for (std::size_t i = 0; i < n; ++i)
-    for (std::size_t j : d.neighbors(i)) {
-      nb.index.push_back(j);
-      nb.squared_distance.push_back(0.0);
-    }
-  const Eigen::VectorXd f = Eigen::Map<const Eigen::VectorXd>(d.signal().data(), Eigen::Index(n));
-  std::vector<std::size_t> maxima, minima;
-  EI::find_extrema(nb, f, maxima, minima);
+  Solver_problem P;
+  auto& d = P.d;
+  const std::size_t n = P.size();
+  const Eigen::SparseMatrix<double>& L = P.L;
+  const EI::Neighborhood& nb = P.nb;
+  const Eigen::VectorXd& f = P.f;
+  const std::vector<std::size_t>& maxima = P.maxima;
+  const std::vector<std::size_t>& minima = P.minima;
+  const double mean_diag = P.mean_diag;
   std::cout << "    " << n << " points, " << maxima.size() << " maxima, " << minima.size()
             << " minima" << std::endl;
 
@@ -53,10 +82,6 @@ static void test_envelope_and_reconstruction_accuracy()
   exact_options.strategy = EI::Envelope_strategy::Direct;
   fast_options.tolerance = 1e-8;
   EI::Envelope_solver exact(L, nb.index, exact_options), fast(L, nb.index, fast_options);
-  double mean_diag = 0;
-  for (Eigen::Index i = 0; i < L.rows(); ++i)
-    mean_diag += std::abs(L.coeff(i, i));
-  mean_diag /= double(n);
   for (double m : {0.0, 0.1 * mean_diag}) {
     const Eigen::VectorXd ge = exact.interpolate(maxima, f, m), gf = fast.interpolate(maxima, f, m);
     const double rel = (ge - gf).norm() / ge.norm();
@@ -98,27 +123,14 @@ static void test_envelope_and_reconstruction_accuracy()
 static void test_solvers_with_coordinates()
 {
   std::cout << "Fast solvers with point coordinates (Morton order, linear coarse space)" << std::endl;
-  std::vector<Point_with_normal> pwn = sample_torus(1.0, 0.4, 0.03);
-  add_gaussian_noise(pwn, 0.005, 3);
-  Indexed_cloud c(pwn);
-  EMD::Point_set_mode_decomposition<CGAL::Sequential_tag> d;
-  d.compute(c.indices, k, EMD::parameters::number_of_imfs(1, CGAL::parameters::point_map(c.point_map())));
-  const std::size_t n = c.size();
-  const Eigen::SparseMatrix<double> L = CGAL::point_set_laplacian_matrix<CGAL::Sequential_tag>(
-    c.indices, k, CGAL::parameters::point_map(c.point_map()));
-  std::vector<Eigen::Vector3d> xyz(n);
-  for (std::size_t i = 0; i < n; ++i)
-    xyz[i] = Eigen::Vector3d(pwn[i].first.x(), pwn[i].first.y(), pwn[i].first.z());
-  EI::Neighborhood nb;
-  nb.k = k;
-  for (std::size_t i = 0; i < n; ++i)
-    for (std::size_t j : d.neighbors(i)) {
-      nb.index.push_back(j);
-      nb.squared_distance.push_back(0.0);
-    }
-  const Eigen::VectorXd f = Eigen::Map<const Eigen::VectorXd>(d.signal().data(), Eigen::Index(n));
-  std::vector<std::size_t> maxima, minima;
-  EI::find_extrema(nb, f, maxima, minima);
+  Solver_problem P;
+  const std::size_t n = P.size();
+  const Eigen::SparseMatrix<double>& L = P.L;
+  const EI::Neighborhood& nb = P.nb;
+  const Eigen::VectorXd& f = P.f;
+  const std::vector<std::size_t>& maxima = P.maxima;
+  const double mean_diag = P.mean_diag;
+  const std::vector<Eigen::Vector3d>& xyz = P.xyz;
   std::vector<std::size_t> sparse; // about 12 anchors: the envelopes of the late IMF levels
   for (std::size_t t = 0; t < maxima.size(); t += std::max<std::size_t>(1, maxima.size() / 12))
     sparse.push_back(maxima[t]);
@@ -133,11 +145,8 @@ static void test_solvers_with_coordinates()
   constant_space.linear_coarse_space = false;
   EI::Envelope_solver exact(L, nb.index, exact_options), fast(L, nb.index, tight, &xyz),
     fast_default(L, nb.index, by_default, &xyz), fast_constant(L, nb.index, constant_space, &xyz);
-  double mean_diag = 0;
-  for (Eigen::Index i = 0; i < L.rows(); ++i)
-    mean_diag += std::abs(L.coeff(i, i));
-  mean_diag /= double(n);
-  for (const std::vector<std::size_t>* anchors : {&maxima, &sparse})
+  for (const std::vector<std::size_t>* anchors :
+       std::initializer_list<const std::vector<std::size_t>*>{&maxima, &sparse})
     for (double m : {0.0, 0.1 * mean_diag}) {
       const std::string what = std::string(m == 0 ? "Eq. 9" : "Eq. 18-19") +
                                (anchors == &sparse ? ", sparse anchors" : ", all maxima");
