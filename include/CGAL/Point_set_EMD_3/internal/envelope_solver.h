@@ -395,9 +395,11 @@ private:
     trace_c += std::chrono::duration<double>(t2 - t1).count();
 #endif
   }
+#ifdef CGAL_POINT_SET_EMD_3_TRACE_SOLVES
 public:
-  double trace_p = 0, trace_c = 0;
+  double trace_p = 0, trace_c = 0; // seconds in the prolongation products, coarse solves
 private:
+#endif
 
   bool finish(std::vector<double>& vals, const std::vector<char>* empty)
   {
