@@ -61,6 +61,15 @@ struct Solver_problem
     mean_diag /= double(n);
   }
   std::size_t size() const { return std::size_t(f.size()); }
+  // An n x 3 right-hand side for Eq. 12 (no structure, scaled like L).
+  Eigen::MatrixXd reconstruction_rhs() const
+  {
+    Eigen::MatrixXd rhs(Eigen::Index(size()), 3);
+    for (std::size_t i = 0; i < size(); ++i)
+      for (int a = 0; a < 3; ++a)
+        rhs(Eigen::Index(i), a) = std::sin(3.0 * double(i % 97) + a) * mean_diag * 1e-3;
+    return rhs;
+  }
 };
 
 static void test_envelope_and_reconstruction_accuracy()
@@ -96,10 +105,7 @@ static void test_envelope_and_reconstruction_accuracy()
   const double tau = 0.1 * mean_diag;
   EI::Reconstruction_solver iterative(L, tau, EI::Reconstruction_mode::Iterative);
   EI::Reconstruction_solver factorised(L, tau);
-  Eigen::MatrixXd rhs(Eigen::Index(n), 3);
-  for (std::size_t i = 0; i < n; ++i)
-    for (int a = 0; a < 3; ++a)
-      rhs(Eigen::Index(i), a) = std::sin(3.0 * double(i % 97) + a) * mean_diag * 1e-3;
+  const Eigen::MatrixXd rhs = P.reconstruction_rhs();
   const Eigen::MatrixXd Ue = factorised.solve(rhs), Ui = iterative.solve(rhs, nullptr);
   const double rel = (Ue - Ui).norm() / Ue.norm();
   check(rel < 1e-6, "Eq. 12: PCG vs factorised (rel.)", rel);
@@ -176,10 +182,7 @@ static void test_solvers_with_coordinates()
   EI::Reconstruction_solver iterative(L, tau, EI::Reconstruction_mode::Iterative,
                                       EI::Reconstruction_solver_options(), &xyz);
   EI::Reconstruction_solver factorised(L, tau);
-  Eigen::MatrixXd rhs(Eigen::Index(n), 3);
-  for (std::size_t i = 0; i < n; ++i)
-    for (int a = 0; a < 3; ++a)
-      rhs(Eigen::Index(i), a) = std::sin(3.0 * double(i % 97) + a) * mean_diag * 1e-3;
+  const Eigen::MatrixXd rhs = P.reconstruction_rhs();
   const Eigen::MatrixXd Ue = factorised.solve(rhs), Ui = iterative.solve(rhs, nullptr);
   check((Ue - Ui).norm() / Ue.norm() < 1e-6, "Eq. 12 with coordinates: PCG vs factorised (rel.)",
         (Ue - Ui).norm() / Ue.norm());
