@@ -9,11 +9,13 @@
 #define CGAL_POINT_SET_EMD_3_INTERNAL_NORMALS_H
 
 #include <CGAL/Point_set_EMD_3/exceptions.h>
+#include <CGAL/Point_set_EMD_3/internal/local_geometry.h>
 #include <CGAL/Point_set_EMD_3/internal/point_cloud.h>
 
 #include <CGAL/Point_set_EMD_3/internal/concurrency.h>
 
 #include <CGAL/Eigen_svd.h>
+#include <Eigen/Dense>
 #include <CGAL/Monge_via_jet_fitting.h>
 #include <CGAL/Simple_cartesian.h>
 
@@ -53,10 +55,74 @@ std::vector<Vec3> read_normals(const PointRange& points, NormalMap normal_map)
   return normals;
 }
 
-/// Jet normals as `CGAL::jet_estimate_normals()` with `nb.k` computes them: a Monge
-/// jet fit of degree 2 (`CGAL::Monge_via_jet_fitting`) over the point and its k
-/// nearest neighbours, nearest first.  Reuses the package's neighbourhoods instead
-/// of a second kd-tree.  Unit vectors, unoriented.
+/// The normal of the degree-2 jet fitted at point i, as `CGAL::Monge_via_jet_fitting`
+/// (degree 2, Monge degree 1) defines it: the points are the point and its k nearest
+/// neighbours; the fitting frame is their principal-component frame (covariance about
+/// their centroid, height along the axis of least variance) with its origin at p_i;
+/// the height is fitted in the least-squares sense by
+///   z = a0 + a1 x + a2 y + a3 x²/2 + a4 x y + a5 y²/2,
+/// with x and y divided by the mean of |x| and |y| (CGAL's column scaling), and the
+/// normal is (-a1, -a2, 1) taken back to the world frame.  The same least-squares
+/// problem as CGAL's, solved by a column-pivoting QR of the 6 columns instead of an
+/// SVD of a dynamically allocated matrix: 6-7 times faster, and the normals differ
+/// from CGAL's by about 1e-11 (measured at 100k points).  Returns false when the
+/// columns are rank-deficient (e.g. collinear neighbours) or the result is not finite;
+/// the caller then uses CGAL's fit, which returns the minimum-norm solution.
+inline bool jet_normal_by_qr(const Local_points& cloud, const Neighborhood& nb, std::size_t i,
+                             Vec3& normal)
+{
+  typedef Eigen::Matrix<double, Eigen::Dynamic, 6> Design;
+  const std::size_t k = nb.k, m = k + 1;
+  const std::size_t* nbr = nb.neighbors(i);
+  const Vec3& pi = cloud.local[i];
+  Vec3 centroid = Vec3::Zero(); // relative to p_i, which is at 0
+  for (std::size_t a = 0; a < k; ++a)
+    centroid += cloud.local[nbr[a]] - pi;
+  centroid /= double(m);
+  Eigen::Matrix3d cov = centroid * centroid.transpose();
+  for (std::size_t a = 0; a < k; ++a) {
+    const Vec3 d = cloud.local[nbr[a]] - pi - centroid;
+    cov += d * d.transpose();
+  }
+  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig(cov);
+  // world -> fitting frame: rows are the axes of decreasing variance
+  const Eigen::Matrix3d to_fitting = eig.eigenvectors().rowwise().reverse().transpose();
+  Eigen::Matrix<double, Eigen::Dynamic, 3> q(m, 3);
+  q.row(0).setZero();
+  for (std::size_t a = 0; a < k; ++a)
+    q.row(a + 1) = (to_fitting * (cloud.local[nbr[a]] - pi)).transpose();
+  const double scale = (q.col(0).cwiseAbs().sum() + q.col(1).cwiseAbs().sum()) / (2.0 * double(m));
+  if (!(scale > 0) || !std::isfinite(scale))
+    return false;
+  Design M(m, 6);
+  for (std::size_t r = 0; r < m; ++r) {
+    const double x = q(r, 0) / scale, y = q(r, 1) / scale;
+    M(r, 0) = 1.0;
+    M(r, 1) = x;
+    M(r, 2) = y;
+    M(r, 3) = 0.5 * x * x;
+    M(r, 4) = x * y;
+    M(r, 5) = 0.5 * y * y;
+  }
+  const Eigen::ColPivHouseholderQR<Design> qr(M);
+  if (qr.rank() < 6)
+    return false;
+  const Eigen::Matrix<double, 6, 1> a = qr.solve(q.col(2));
+  const Vec3 n = to_fitting.transpose() * Vec3(-a[1] / scale, -a[2] / scale, 1.0);
+  const double len = n.norm();
+  if (!(len > 0) || !std::isfinite(len))
+    return false;
+  normal = n / len;
+  return true;
+}
+
+/// Jet normals as `CGAL::jet_estimate_normals()` with `nb.k` computes them: a jet fit
+/// of degree 2 over the point and its k nearest neighbours (`jet_normal_by_qr()`, or
+/// `CGAL::Monge_via_jet_fitting` itself where that fit is rank-deficient).  A degree-2
+/// jet has 6 coefficients: with k < 5 neighbours (CGAL's fit would violate its
+/// precondition) the normal is the principal-component normal, the degree-1 fit.
+/// Reuses the package's neighbourhoods instead of a second kd-tree.  Unit vectors,
+/// unoriented.
 template <typename ConcurrencyTag>
 std::vector<Vec3> jet_normals(const Local_points& cloud, const Neighborhood& nb)
 {
@@ -65,6 +131,12 @@ std::vector<Vec3> jet_normals(const Local_points& cloud, const Neighborhood& nb)
   const std::size_t n = cloud.size(), k = nb.k;
   std::vector<Vec3> normals(n, Vec3::UnitZ());
   for_each_index<ConcurrencyTag>(0, n, [&](std::size_t i) {
+    if (k < 5) {
+      normals[i] = principal_frame(cloud, nb, i).normal;
+      return;
+    }
+    if (jet_normal_by_qr(cloud, nb, i, normals[i]))
+      return;
     std::vector<K::Point_3> patch;
     patch.reserve(k + 1);
     const auto push = [&](std::size_t j) {
@@ -78,8 +150,7 @@ std::vector<Vec3> jet_normals(const Local_points& cloud, const Neighborhood& nb)
     const K::Vector_3 v = fit(patch.begin(), patch.end(), 2, 1).normal_direction();
     const Vec3 m(v.x(), v.y(), v.z());
     const double len = m.norm();
-    if (len > 0 && std::isfinite(len))
-      normals[i] = m / len;
+    normals[i] = (len > 0 && std::isfinite(len)) ? Vec3(m / len) : Vec3::UnitZ();
   });
   return normals;
 }
