@@ -143,14 +143,26 @@ static void test_solvers_with_coordinates()
   std::cout << "    " << n << " points, " << maxima.size() << " maxima, " << sparse.size()
             << " sparse anchors" << std::endl;
 
-  EI::Envelope_solver_options exact_options, tight, by_default, constant_space;
+  // `tight` and `by_default` choose Jacobi for the maxima (dense anchors) and the
+  // two-level preconditioner for the sparse anchors; `two_level` and `constant_space`
+  // use the two-level one for both.
+  EI::Envelope_solver_options exact_options, tight, by_default, two_level, constant_space;
   exact_options.strategy = EI::Envelope_strategy::Direct;
   tight.tolerance = 1e-8;
   by_default.tolerance = EI::Decomposition_settings().solver_tolerance;
+  two_level.tolerance = 1e-8;
+  two_level.jacobi_anchor_fraction = 0;
   constant_space.tolerance = 1e-8;
   constant_space.linear_coarse_space = false;
+  constant_space.jacobi_anchor_fraction = 0;
   EI::Envelope_solver exact(L, nb.index, exact_options), fast(L, nb.index, tight, &xyz),
-    fast_default(L, nb.index, by_default, &xyz), fast_constant(L, nb.index, constant_space, &xyz);
+    fast_default(L, nb.index, by_default, &xyz), fast_two_level(L, nb.index, two_level, &xyz),
+    fast_constant(L, nb.index, constant_space, &xyz);
+  const bool maxima_are_dense = double(maxima.size()) >= tight.jacobi_anchor_fraction * double(n);
+  const bool sparse_are_sparse = double(sparse.size()) < tight.jacobi_anchor_fraction * double(n);
+  check(maxima_are_dense && sparse_are_sparse,
+        "the maxima are at least jacobi_anchor_fraction of the points, the sparse anchors fewer",
+        double(maxima.size()) / double(n));
   for (const std::vector<std::size_t>* anchors :
        std::initializer_list<const std::vector<std::size_t>*>{&maxima, &sparse})
     for (double m : {0.0, 0.1 * mean_diag}) {
@@ -158,7 +170,9 @@ static void test_solvers_with_coordinates()
                                (anchors == &sparse ? ", sparse anchors" : ", all maxima");
       const Eigen::VectorXd ge = exact.interpolate(*anchors, f, m);
       const Eigen::VectorXd gf = fast.interpolate(*anchors, f, m);
-      const int its_linear = fast.last_report().iterations;
+      const EI::Envelope_strategy chosen = fast.last_report().strategy;
+      const Eigen::VectorXd gt = fast_two_level.interpolate(*anchors, f, m);
+      const int its_linear = fast_two_level.last_report().iterations;
       const Eigen::VectorXd gd = fast_default.interpolate(*anchors, f, m);
       const Eigen::VectorXd gc = fast_constant.interpolate(*anchors, f, m);
       const int its_constant = fast_constant.last_report().iterations;
@@ -166,8 +180,14 @@ static void test_solvers_with_coordinates()
       for (std::size_t a : *anchors)
         anchors_exact = anchors_exact && gf[Eigen::Index(a)] == f[Eigen::Index(a)] &&
                         gd[Eigen::Index(a)] == f[Eigen::Index(a)];
+      check(chosen == (anchors == &sparse ? EI::Envelope_strategy::PCG_two_level
+                                          : EI::Envelope_strategy::PCG_jacobi),
+            what + ": Jacobi for dense anchors, two-level for sparse ones");
       check((ge - gf).norm() / ge.norm() < 1e-6, what + ": PCG (tolerance 1e-8) vs direct (rel. 2-norm)",
             (ge - gf).norm() / ge.norm());
+      check((ge - gt).norm() / ge.norm() < 1e-6,
+            what + ": two-level PCG always (tolerance 1e-8) vs direct (rel. 2-norm)",
+            (ge - gt).norm() / ge.norm());
       check((ge - gd).norm() / ge.norm() < 1e-4,
             what + ": PCG (default tolerance) vs direct (rel. 2-norm, documented bound 1e-4)",
             (ge - gd).norm() / ge.norm());

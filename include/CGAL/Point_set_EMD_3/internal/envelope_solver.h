@@ -626,6 +626,15 @@ struct Envelope_solver_options : Two_level_settings
   /// solve of ~1e-6..1.5e-5 and a max difference below 1e-4 of the range of f; 1e-8
   /// gives ~1e-8..1e-7 (resp. 3e-7).
   double tolerance = 1e-6;
+  /// PCG_two_level: a call whose anchors are at least this fraction of the points is
+  /// solved with the Jacobi preconditioner instead; the coarse space is built only when
+  /// a call with sparser anchors first needs it.  Dense anchors leave only small free
+  /// gaps, and the reduced system is well conditioned: at 100k points with 6 % anchors
+  /// (the first IMF level), Jacobi takes about 150 iterations of one product with LᵀL
+  /// each, as long as the 30-40 two-level iterations (three products and a coarse solve
+  /// each) plus their per-call set-up, and no coarse space has to be built (0.55 s).
+  /// At 1.3 % anchors (the second level) Jacobi needs 500-600 iterations.  0 disables.
+  double jacobi_anchor_fraction = 0.03;
   int max_iterations = 2000;
   /// When PCG does not converge within max_iterations, fall back to Direct.
   bool direct_fallback = true;
@@ -715,10 +724,7 @@ public:
     if(options.strategy == Envelope_strategy::PCG_jacobi)
       return;
     if(options.strategy == Envelope_strategy::PCG_two_level) {
-      std::vector<std::size_t> adj_ptr(std::size_t(n) + 1);
-      for(std::size_t i = 0; i <= std::size_t(n); ++i) adj_ptr[i] = i * m_k;
-      m_two_level.build(m_L, adj_ptr, m_neighbors, options,
-                        points != nullptr ? &ordered_points : nullptr);
+      m_ordered_points = std::move(ordered_points); // for the coarse space, built on first need
       return;
     }
     m_Aupper = normal_matrix_upper();
@@ -929,12 +935,18 @@ private:
       sparse_times_block(m_Ltr, tmp, out, par, D.data(), msk, &v);
     };
     Eigen::VectorXd inv_diag;
-    const bool two_level = m_options.strategy == Envelope_strategy::PCG_two_level;
-    if(m_options.strategy == Envelope_strategy::PCG_jacobi || two_level) {
+    const bool jacobi = m_options.strategy == Envelope_strategy::PCG_jacobi ||
+                        (m_options.strategy == Envelope_strategy::PCG_two_level &&
+                         densely_anchored(is_anchor));
+    const bool two_level = m_options.strategy == Envelope_strategy::PCG_two_level && !jacobi;
+    m_report.strategy = jacobi ? Envelope_strategy::PCG_jacobi : m_options.strategy;
+    if(jacobi || two_level) {
       inv_diag = (m_diagA + D).cwiseInverse();
       mask(inv_diag, is_anchor);
     }
     const auto t_setup = std::chrono::steady_clock::now();
+    if(two_level && !m_two_level.built())
+      build_two_level();
     if(two_level && !m_two_level.set_anchors(m_L, is_anchor, D)) {
       m_report.success = false;
       return fhat;
@@ -943,7 +955,7 @@ private:
     m_report.setup_seconds = std::chrono::duration<double>(t_iter - t_setup).count();
     Eigen::MatrixXd Zc;
     auto apply_P = [&](const Row_block& r, Row_block& out) {
-      if(m_options.strategy == Envelope_strategy::PCG_jacobi) {
+      if(jacobi) {
         out.noalias() = inv_diag.asDiagonal() * r;
         return;
       }
@@ -988,7 +1000,26 @@ private:
     return g;
   }
 
+  bool densely_anchored(const std::vector<char>& is_anchor) const
+  {
+    const double fraction = m_options.jacobi_anchor_fraction;
+    if(!(fraction > 0.) || is_anchor.empty())
+      return false;
+    const std::size_t anchors = std::size_t(std::count(is_anchor.begin(), is_anchor.end(), char(1)));
+    return double(anchors) >= fraction * double(is_anchor.size());
+  }
+
+  void build_two_level()
+  {
+    const std::size_t n = std::size_t(m_L.rows());
+    std::vector<std::size_t> adj_ptr(n + 1);
+    for(std::size_t i = 0; i <= n; ++i) adj_ptr[i] = i * m_k;
+    m_two_level.build(m_L, adj_ptr, m_neighbors, m_options,
+                      m_ordered_points.empty() ? nullptr : &m_ordered_points);
+  }
+
   Locality_order m_order;     // internal order of the points (identity without points)
+  std::vector<Eigen::Vector3d> m_ordered_points; // PCG_two_level: coordinates, internal order
   SpMat m_L, m_Aupper;  // in internal order
   Sp_row_matrix m_Lr, m_Ltr; // row-major L and Lᵀ for the (parallel) products
   Two_level_preconditioner m_two_level;
