@@ -55,21 +55,45 @@ inline Sp_row_matrix row_major_transpose(const Eigen::SparseMatrix<double, Eigen
   return B;
 }
 
+/// The arrays of a compressed row-major sparse matrix, not owned.  A compressed
+/// column-major A has the arrays of Aᵀ in row-major storage, so its transpose can be
+/// multiplied without a copy (`transposed_csr()`): at 1M points a copy of L costs about
+/// 0.5 s in this VM, mostly page faults on the fresh memory.
+struct Csr_view
+{
+  Eigen::Index rows = 0;
+  const int* ptr = nullptr;
+  const int* idx = nullptr;
+  const double* val = nullptr;
+};
+
+inline Csr_view csr(const Sp_row_matrix& M)
+{
+  CGAL_assertion(M.isCompressed());
+  return Csr_view{M.rows(), M.outerIndexPtr(), M.innerIndexPtr(), M.valuePtr()};
+}
+
+inline Csr_view transposed_csr(const Eigen::SparseMatrix<double, Eigen::ColMajor, int>& A)
+{
+  CGAL_assertion(A.isCompressed());
+  return Csr_view{A.cols(), A.outerIndexPtr(), A.innerIndexPtr(), A.valuePtr()};
+}
+
 /// Y = M X  (+ diag ∘ V when `diag` is given; V = X if `V` is nullptr), rows i with
 /// mask[i] != 0 set to zero.  M: compressed row-major sparse; X, V, Y: row-major n x r
 /// blocks (Y must not alias X or V).
 /// With `parallel` and TBB, rows are split into blocks handled by different threads;
 /// every output row is summed by one thread in a fixed order, so the result is
 /// bitwise identical to the sequential one.
-inline void sparse_times_block(const Sp_row_matrix& M, const double* X, double* Y, Eigen::Index r,
+inline void sparse_times_block(const Csr_view& M, const double* X, double* Y, Eigen::Index r,
                                bool parallel, const double* diag = nullptr,
                                const char* mask = nullptr, const double* V = nullptr)
 {
   if(V == nullptr) V = X;
-  const int* ptr = M.outerIndexPtr();
-  const int* idx = M.innerIndexPtr();
-  const double* val = M.valuePtr();
-  const Eigen::Index n = M.rows();
+  const int* ptr = M.ptr;
+  const int* idx = M.idx;
+  const double* val = M.val;
+  const Eigen::Index n = M.rows;
   auto rows = [=](Eigen::Index b, Eigen::Index e) {
     if(r == 1) {
       for(Eigen::Index i = b; i < e; ++i) {
@@ -110,13 +134,27 @@ inline void sparse_times_block(const Sp_row_matrix& M, const double* X, double* 
   rows(0, n);
 }
 
+inline void sparse_times_block(const Sp_row_matrix& M, const double* X, double* Y, Eigen::Index r,
+                               bool parallel, const double* diag = nullptr,
+                               const char* mask = nullptr, const double* V = nullptr)
+{
+  sparse_times_block(csr(M), X, Y, r, parallel, diag, mask, V);
+}
+
+inline void sparse_times_block(const Csr_view& M, const Row_block& X, Row_block& Y,
+                               bool parallel, const double* diag = nullptr,
+                               const char* mask = nullptr, const Row_block* V = nullptr)
+{
+  Y.resize(M.rows, X.cols());
+  sparse_times_block(M, X.data(), Y.data(), X.cols(), parallel, diag, mask,
+                     V != nullptr ? V->data() : nullptr);
+}
+
 inline void sparse_times_block(const Sp_row_matrix& M, const Row_block& X, Row_block& Y,
                                bool parallel, const double* diag = nullptr,
                                const char* mask = nullptr, const Row_block* V = nullptr)
 {
-  Y.resize(M.rows(), X.cols());
-  sparse_times_block(M, X.data(), Y.data(), X.cols(), parallel, diag, mask,
-                     V != nullptr ? V->data() : nullptr);
+  sparse_times_block(csr(M), X, Y, parallel, diag, mask, V);
 }
 
 /// Conjugate gradient on the r columns of B at once (r independent PCG recurrences that
@@ -705,8 +743,7 @@ public:
     const std::vector<Eigen::Vector3d> ordered_points =
       (points != nullptr) ? m_order.values_to_internal(*points) : std::vector<Eigen::Vector3d>();
     m_L.makeCompressed();
-    m_Lr = Sp_row_matrix(m_L);         // L, row-major
-    m_Ltr = row_major_transpose(m_L);  // Lᵀ, row-major (the arrays of L)
+    m_Lr = Sp_row_matrix(m_L);         // L, row-major; Lᵀ is read from the arrays of m_L
 
     m_diagA = Eigen::VectorXd::Zero(n); // diag(LᵀL) = squared column norms of L
     for(Eigen::Index j = 0; j < n; ++j)
@@ -809,7 +846,7 @@ private:
     // right-hand side on F: −(LᵀL f̂)_F + m² c
     Eigen::VectorXd b(n), tmp(n);
     sparse_times_block(m_Lr, fhat.data(), tmp.data(), 1, m_options.parallel);
-    sparse_times_block(m_Ltr, tmp.data(), b.data(), 1, m_options.parallel);
+    sparse_times_block(transposed_csr(m_L), tmp.data(), b.data(), 1, m_options.parallel);
     b = c - b;
     mask(b, is_anchor);
 
@@ -932,7 +969,7 @@ private:
     auto apply_A = [&](const Row_block& v, Row_block& out) {
       tmp.resize(v.rows(), v.cols());
       sparse_times_block(m_Lr, v, tmp, par);
-      sparse_times_block(m_Ltr, tmp, out, par, D.data(), msk, &v);
+      sparse_times_block(transposed_csr(m_L), tmp, out, par, D.data(), msk, &v);
     };
     Eigen::VectorXd inv_diag;
     const bool jacobi = m_options.strategy == Envelope_strategy::PCG_jacobi ||
@@ -1021,7 +1058,7 @@ private:
   Locality_order m_order;     // internal order of the points (identity without points)
   std::vector<Eigen::Vector3d> m_ordered_points; // PCG_two_level: coordinates, internal order
   SpMat m_L, m_Aupper;  // in internal order
-  Sp_row_matrix m_Lr, m_Ltr; // row-major L and Lᵀ for the (parallel) products
+  Sp_row_matrix m_Lr; // row-major L for the (parallel) products; Lᵀ: transposed_csr(m_L)
   Two_level_preconditioner m_two_level;
   std::vector<std::size_t> m_neighbors;
   std::size_t m_k = 0;
@@ -1121,13 +1158,16 @@ public:
       m_order = Locality_order(*points);
       m_points = m_order.values_to_internal(*points);
     }
-    const SpMat Li = m_order.permute_matrix(L, options.parallel);
+    SpMat Li = m_order.permute_matrix(L, options.parallel);
+    Li.makeCompressed();
     m_Lt = Li.transpose();
     m_Lt.makeCompressed();
     if(mode == Reconstruction_mode::Factorized)
       factorize();
-    else
-      setup_iterative(Li);
+    else {
+      m_L = std::move(Li);
+      setup_iterative();
+    }
   }
 
   /// U with (LᵀL + τ² I) U = Lᵀ R (Factorized: exact; Iterative: PCG to the tolerance
@@ -1159,7 +1199,7 @@ public:
       return Eigen::MatrixXd();
     }
     Row_block R = m_order.rows_to_internal(rhs), B;
-    sparse_times_block(m_Ltr, R, B, m_options.parallel);
+    sparse_times_block(transposed_csr(m_L), R, B, m_options.parallel);
     return solve_block_in_caller_order(B, tolerance, initial_guess);
   }
 
@@ -1249,18 +1289,23 @@ private:
 
   bool setup_iterative_lazily() const
   {
-    if(!m_iterative_set_up) setup_iterative(SpMat(m_Lt.transpose()));
+    if(!m_iterative_set_up) {
+      m_L = SpMat(m_Lt.transpose());
+      m_L.makeCompressed();
+      setup_iterative();
+    }
     return m_iterative_ok;
   }
 
-  void setup_iterative(const SpMat& L) const
+  // The products read L from the arrays of m_Lt (transposed_csr(m_Lt)) and Lᵀ from
+  // those of m_L (transposed_csr(m_L)): no row-major copies.
+  void setup_iterative() const
   {
+    const SpMat& L = m_L;
     const Eigen::Index n = L.rows();
-    m_Lr = row_major_transpose(m_Lt);  // L, row-major
-    m_Ltr = row_major_transpose(L);    // Lᵀ, row-major
     m_diag = Eigen::VectorXd::Zero(n); // diag(LᵀL) + τ²
     for(Eigen::Index j = 0; j < n; ++j)
-      for(Sp_row_matrix::InnerIterator it(m_Ltr, j); it; ++it) m_diag[j] += it.value() * it.value();
+      for(SpMat::InnerIterator it(L, j); it; ++it) m_diag[j] += it.value() * it.value();
     const double mean_diag = (n > 0) ? m_diag.mean() : 0.;
     m_diag.array() += m_tau2;
     m_shift = Eigen::VectorXd::Constant(n, m_tau2);
@@ -1272,10 +1317,10 @@ private:
     }
     // aggregation graph: the off-diagonal pattern of the rows of L (the kNN graph)
     std::vector<std::size_t> ptr(std::size_t(n) + 1, 0), adj;
-    adj.reserve(std::size_t(m_Lr.nonZeros()));
+    adj.reserve(std::size_t(m_Lt.nonZeros()));
     for(Eigen::Index i = 0; i < n; ++i) {
-      for(Sp_row_matrix::InnerIterator it(m_Lr, i); it; ++it)
-        if(it.col() != i) adj.push_back(std::size_t(it.col()));
+      for(SpMat::InnerIterator it(m_Lt, i); it; ++it) // column i of Lᵀ: row i of L
+        if(it.row() != i) adj.push_back(std::size_t(it.row()));
       ptr[std::size_t(i) + 1] = adj.size();
     }
     m_two_level.reset(new Two_level_preconditioner());
@@ -1291,8 +1336,8 @@ private:
     Row_block tmp;
     auto apply_A = [&](const Row_block& v, Row_block& out) {
       tmp.resize(v.rows(), v.cols());
-      sparse_times_block(m_Lr, v, tmp, par);
-      sparse_times_block(m_Ltr, tmp, out, par, m_shift.data(), nullptr, &v);
+      sparse_times_block(transposed_csr(m_Lt), v, tmp, par);
+      sparse_times_block(transposed_csr(m_L), tmp, out, par, m_shift.data(), nullptr, &v);
     };
     const Eigen::VectorXd inv_diag = m_diag.cwiseInverse();
     auto apply_P = [&](const Row_block& r, Row_block& out) {
@@ -1331,7 +1376,7 @@ private:
   mutable Sparse_cholesky m_cholesky;
   mutable bool m_factorization_tried = false;
   // iterative path
-  mutable Sp_row_matrix m_Lr, m_Ltr;
+  mutable SpMat m_L;                      // L in internal order (iterative path)
   mutable Eigen::VectorXd m_diag, m_shift;
   mutable std::unique_ptr<Two_level_preconditioner> m_two_level;
   mutable bool m_iterative_set_up = false, m_iterative_ok = false, m_jacobi = false;
