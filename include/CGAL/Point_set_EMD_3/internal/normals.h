@@ -21,11 +21,10 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <functional>
 #include <limits>
-#include <queue>
 #include <sstream>
-#include <tuple>
 #include <vector>
 
 namespace CGAL {
@@ -162,10 +161,11 @@ std::vector<Vec3> jet_normals(const Local_points& cloud, const Neighborhood& nb)
 /// closed surface gets outward normals), and each normal is flipped to agree with its
 /// parent's.  A component the tree cannot reach is oriented the same way from its own
 /// highest point.  Ties between equal weights are broken by the point index, so the
-/// result is deterministic.  O(n k log(n k)); no kd-tree, no Boost graph.
+/// result is deterministic.  O(n k log n); no kd-tree, no Boost graph.
 inline void orient_normals_by_spanning_tree(const Local_points& cloud, const Neighborhood& nb,
                                             std::vector<Vec3>& normals)
 {
+  typedef std::uint32_t Index; // L has int indices: n < 2^31
   const std::size_t n = cloud.size(), k = nb.k;
   // symmetric adjacency (CSR) of the edges i-j, j > i, j in N_k(i)
   std::vector<std::size_t> degree(n + 1, 0);
@@ -176,46 +176,97 @@ inline void orient_normals_by_spanning_tree(const Local_points& cloud, const Nei
     }
   for (std::size_t i = 0; i < n; ++i)
     degree[i + 1] += degree[i];
-  std::vector<std::size_t> adjacency(degree[n]), fill(degree.begin(), degree.end() - 1);
-  for (std::size_t i = 0; i < n; ++i)
-    for (std::size_t t = 0; t < k; ++t) {
-      const std::size_t j = nb.neighbors(i)[t];
-      if (j > i && j < n) { adjacency[fill[i]++] = j; adjacency[fill[j]++] = i; }
-    }
+  std::vector<Index> adjacency(degree[n]);
+  {
+    std::vector<std::size_t> fill(degree.begin(), degree.end() - 1);
+    for (std::size_t i = 0; i < n; ++i)
+      for (std::size_t t = 0; t < k; ++t) {
+        const std::size_t j = nb.neighbors(i)[t];
+        if (j > i && j < n) { adjacency[fill[i]++] = Index(j); adjacency[fill[j]++] = Index(i); }
+      }
+  }
 
-  typedef std::tuple<float, std::size_t, std::size_t> Candidate; // weight, point, parent
-  std::priority_queue<Candidate, std::vector<Candidate>, std::greater<Candidate>> heap;
+  // Prim's algorithm with an indexed binary heap of the points outside the tree, keyed
+  // by (best weight, point index).  A point's candidate parent changes only when a
+  // strictly lighter edge reaches it, so the tree is the one a lazy priority queue of
+  // (weight, point, parent) triples gives, with n heap entries at most instead of nk.
+  const Index none = std::numeric_limits<Index>::max();
   std::vector<float> best(n, std::numeric_limits<float>::infinity());
+  std::vector<Index> parent(n, none), heap, position(n, none);
   std::vector<char> in_tree(n, 0);
+  heap.reserve(n);
+  const auto lighter = [&](Index a, Index b) {
+    return best[a] < best[b] || (best[a] == best[b] && a < b);
+  };
+  const auto place = [&](std::size_t slot, Index v) { heap[slot] = v; position[v] = Index(slot); };
+  const auto sift_up = [&](std::size_t slot) {
+    const Index v = heap[slot];
+    while (slot > 0) {
+      const std::size_t up = (slot - 1) / 2;
+      if (!lighter(v, heap[up]))
+        break;
+      place(slot, heap[up]);
+      slot = up;
+    }
+    place(slot, v);
+  };
+  const auto pop = [&]() {
+    const Index top = heap.front(), last = heap.back();
+    heap.pop_back();
+    position[top] = none;
+    if (heap.empty())
+      return top;
+    std::size_t slot = 0;
+    for (;;) {
+      std::size_t child = 2 * slot + 1;
+      if (child >= heap.size())
+        break;
+      if (child + 1 < heap.size() && lighter(heap[child + 1], heap[child]))
+        ++child;
+      if (!lighter(heap[child], last))
+        break;
+      place(slot, heap[child]);
+      slot = child;
+    }
+    place(slot, last);
+    return top;
+  };
+
   // seeds: the highest point not reached yet (the first one on ties, as CGAL)
-  std::vector<std::size_t> by_height(n);
+  std::vector<Index> by_height(n);
   for (std::size_t i = 0; i < n; ++i)
-    by_height[i] = i;
-  std::stable_sort(by_height.begin(), by_height.end(), [&](std::size_t a, std::size_t b) {
+    by_height[i] = Index(i);
+  std::stable_sort(by_height.begin(), by_height.end(), [&](Index a, Index b) {
     return cloud.local[a].z() > cloud.local[b].z();
   });
-  for (std::size_t seed : by_height) {
+  for (const Index seed : by_height) {
     if (in_tree[seed])
       continue;
     if (normals[seed].z() < 0)
       normals[seed] = -normals[seed];
-    heap.emplace(0.f, seed, seed);
+    best[seed] = 0.f;
+    parent[seed] = seed;
+    heap.push_back(seed);
+    position[seed] = 0;
     while (!heap.empty()) {
-      const auto [w, v, parent] = heap.top();
-      heap.pop();
-      if (in_tree[v])
-        continue;
+      const Index v = pop();
       in_tree[v] = 1;
-      if (normals[parent].dot(normals[v]) < 0)
+      if (normals[parent[v]].dot(normals[v]) < 0)
         normals[v] = -normals[v];
       for (std::size_t t = degree[v]; t < degree[v + 1]; ++t) {
-        const std::size_t u = adjacency[t];
+        const Index u = adjacency[t];
         if (in_tree[u])
           continue;
         const float weight = float(std::max(0.0, 1.0 - std::abs(normals[v].dot(normals[u]))));
-        if (weight < best[u]) {
-          best[u] = weight;
-          heap.emplace(weight, u, v);
+        if (!(weight < best[u]))
+          continue;
+        best[u] = weight;
+        parent[u] = v;
+        if (position[u] == none) {
+          heap.push_back(u);
+          sift_up(heap.size() - 1);
+        } else {
+          sift_up(position[u]);
         }
       }
     }
