@@ -198,6 +198,30 @@ static void test_solvers_with_coordinates()
             what + ": PCG iterations, linear / constant coarse space", double(its_linear) / its_constant);
     }
 
+  // interpolate_pair(), as decompose_signal() calls it: the two envelopes are solved
+  // concurrently (with TBB), each with its own coarse factor, and must equal two
+  // interpolate() calls, whatever the strategy each pair member takes.
+  std::vector<std::size_t> sparse_minima; // about 12 of the minima
+  for (std::size_t t = 0; t < P.minima.size(); t += std::max<std::size_t>(1, P.minima.size() / 12))
+    sparse_minima.push_back(P.minima[t]);
+  EI::Envelope_solver_options sequential_options = by_default;
+  sequential_options.parallel = false;
+  EI::Envelope_solver paired(L, nb.index, by_default, &xyz), sequential(L, nb.index, sequential_options, &xyz);
+  const std::vector<std::size_t>* pairs[][2] = {{&sparse, &sparse_minima}, {&maxima, &sparse_minima},
+                                                {&maxima, &P.minima}};
+  for (double m : {0.0, 0.1 * mean_diag})
+    for (const auto& pair : pairs) {
+      const auto both = paired.interpolate_pair(*pair[0], *pair[1], f, m);
+      const Eigen::VectorXd upper = sequential.interpolate(*pair[0], f, m);
+      const Eigen::VectorXd lower = sequential.interpolate(*pair[1], f, m);
+      const double diff = std::max((both.first - upper).norm() / upper.norm(),
+                                   (both.second - lower).norm() / lower.norm());
+      const std::string what = std::string(m == 0 ? "Eq. 9" : "Eq. 18-19") + ", " +
+                               std::to_string(pair[0]->size()) + " and " + std::to_string(pair[1]->size()) +
+                               " anchors: interpolate_pair() == two interpolate() calls (rel.)";
+      check(diff < 1e-12, what, diff);
+    }
+
   const double tau = 0.1 * mean_diag;
   EI::Reconstruction_solver iterative(L, tau, EI::Reconstruction_mode::Iterative,
                                       EI::Reconstruction_solver_options(), &xyz);

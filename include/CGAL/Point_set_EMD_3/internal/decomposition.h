@@ -232,19 +232,24 @@ bool decompose_signal(const Neighborhood& nb, const std::vector<Vec3>& points,
         stop = (it == 0); // too few extrema: no further IMF can be extracted
         break;
       }
-      const Eigen::VectorXd upper = solver.interpolate(maxima, s, m,                  // Eq. 9 / 18-19
-                                                       upper_guess.size() ? &upper_guess : nullptr);
+      // Eq. 9 / 18-19: both envelopes, concurrently with Parallel_tag
 #ifdef CGAL_POINT_SET_EMD_3_TRACE_SOLVES
-      const Envelope_solve_report upper_report = solver.last_report();
+      const auto trace_pair = std::chrono::steady_clock::now();
 #endif
-      const Eigen::VectorXd lower = solver.interpolate(minima, s, m,
-                                                       lower_guess.size() ? &lower_guess : nullptr);
+      const auto envelopes = solver.interpolate_pair(maxima, minima, s, m,
+                                                     upper_guess.size() ? &upper_guess : nullptr,
+                                                     lower_guess.size() ? &lower_guess : nullptr);
+      const Eigen::VectorXd& upper = envelopes.first;
+      const Eigen::VectorXd& lower = envelopes.second;
 #ifdef CGAL_POINT_SET_EMD_3_TRACE_SOLVES
-      std::fprintf(stderr, "level %zu sift %zu: %zu maxima %zu minima | upper %d its %.3f s (setup %.3f s) | lower %d its %.3f s (setup %.3f s)\n",
+      const Envelope_solve_report& upper_report = solver.last_report();
+      const Envelope_solve_report& lower_report = solver.last_second_report();
+      std::fprintf(stderr, "level %zu sift %zu: %zu maxima %zu minima | upper %d its %.3f s (setup %.3f s) | lower %d its %.3f s (setup %.3f s) | both %.3f s\n",
                    level, it, maxima.size(), minima.size(), upper_report.iterations,
                    upper_report.iteration_seconds, upper_report.setup_seconds,
-                   solver.last_report().iterations, solver.last_report().iteration_seconds,
-                   solver.last_report().setup_seconds);
+                   lower_report.iterations, lower_report.iteration_seconds,
+                   lower_report.setup_seconds,
+                   std::chrono::duration<double>(std::chrono::steady_clock::now() - trace_pair).count());
 #endif
       if (!upper.allFinite() || !lower.allFinite())
         throw Numerical_failure("an envelope solve did not converge");
@@ -270,7 +275,7 @@ bool decompose_signal(const Neighborhood& nb, const std::vector<Vec3>& points,
   }
   result.residue = r;
 #ifdef CGAL_POINT_SET_EMD_3_TRACE_SOLVES
-  std::fprintf(stderr, "P products %.3f s, coarse solves %.3f s, nnz(P) %ld\n", solver.two_level().trace_p, solver.two_level().trace_c, long(solver.two_level().prolongation().nonZeros()));
+  std::fprintf(stderr, "P products %.3f s, coarse solves %.3f s, nnz(P) %ld\n", solver.two_level().trace_p(), solver.two_level().trace_c(), long(solver.two_level().prolongation().nonZeros()));
 #endif
   progress.enter_stage(from, to);
   return progress.report(1.0); // also when the decomposition stopped early

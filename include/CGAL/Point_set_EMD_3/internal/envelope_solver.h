@@ -17,6 +17,7 @@
 #ifdef CGAL_LINKED_WITH_TBB
 #  include <tbb/blocked_range.h>
 #  include <tbb/parallel_for.h>
+#  include <tbb/parallel_invoke.h>
 #endif
 
 #include <algorithm>
@@ -27,6 +28,7 @@
 #include <cmath>
 #include <cstddef>
 #include <memory>
+#include <mutex>
 #include <stdexcept>
 #include <vector>
 
@@ -302,19 +304,37 @@ public:
     for(Eigen::Index j = 0; j < nc; ++j) m_diag_pos[std::size_t(j)] = find(j, j);
     // CHOLMOD's default (AMD, or METIS when AMD fills much): 25 % less fill than AMD
     // alone on the coarse matrices measured at 166k points
-    m_coarse = Sparse_cholesky(Cholesky_ordering::Automatic);
-    m_built = ok && m_coarse.analyze(m_pattern);
+    m_work[0] = Workspace();
+    m_work[1] = Workspace();
+    m_work[0].coarse = Sparse_cholesky(Cholesky_ordering::Automatic);
+    m_work[0].matrix = m_pattern;
+    m_built = ok && m_work[0].coarse.analyze(m_pattern);
+    m_work[0].ready = m_built;
 #ifdef CGAL_POINT_SET_EMD_3_TRACE_SOLVES
-    std::fprintf(stderr, "coarse pattern nnz %ld factor nnz %.0f; build total %.3f s\n", long(m_pattern.nonZeros()), m_coarse.factor_nonzeros(), std::chrono::duration<double>(std::chrono::steady_clock::now() - tb0).count());
+    std::fprintf(stderr, "coarse pattern nnz %ld factor nnz %.0f; build total %.3f s\n", long(m_pattern.nonZeros()), m_work[0].coarse.factor_nonzeros(), std::chrono::duration<double>(std::chrono::steady_clock::now() - tb0).count());
 #endif
     return m_built;
   }
 
+  /// Prepares workspace `slot` (0 or 1): each has its own coarse factor and work
+  /// vectors, so that two solves with different anchors can run concurrently.
+  bool prepare_workspace(int slot)
+  {
+    if(!m_built || slot < 0 || slot > 1) return false;
+    Workspace& w = m_work[slot];
+    if(w.ready) return true;
+    w.matrix = m_pattern;
+    w.ready = w.coarse.copy_analysis(m_work[0].coarse, m_pattern);
+    return w.ready;
+  }
+
   /// Coarse matrix for the anchor set (`is_anchor`, size n) and the free diagonal `d`
   /// (size n, or empty for zero); numeric factorisation.  `L`: the matrix given to build().
-  bool set_anchors(const SpMat& L, const std::vector<char>& is_anchor, const Eigen::VectorXd& d)
+  /// Concurrent calls must use different workspaces (`prepare_workspace()`).
+  bool set_anchors(const SpMat& L, const std::vector<char>& is_anchor, const Eigen::VectorXd& d,
+                   int slot = 0)
   {
-    if(!m_built) return false;
+    if(!prepare_workspace(slot)) return false;
     std::vector<double> vals = m_base;
     const Eigen::Index n = m_n, nc = m_P.cols();
     std::vector<int> anchors;
@@ -368,7 +388,7 @@ public:
     for(Eigen::Index j = 0; j < nc; ++j)
       for(SpMat::InnerIterator it(m_P, j); it; ++it)
         if(!is_anchor[std::size_t(it.row())] && it.value() != 0.) { empty[std::size_t(j)] = 0; break; }
-    return finish(vals, &empty);
+    return finish(vals, &empty, m_work[slot]);
   }
 
   /// Coarse matrix Pᵀ(LᵀL + s I)P (no anchors); numeric factorisation.
@@ -377,69 +397,85 @@ public:
     if(!m_built) return false;
     std::vector<double> vals = m_base;
     for(std::size_t t = 0; t < vals.size(); ++t) vals[t] += s * m_ptp[t];
-    return finish(vals, nullptr);
+    return finish(vals, nullptr, m_work[0]);
   }
 
   /// out = M⁻¹ R.  `apply_A` applies the fine operator (masked), `inv_diag` its inverse
   /// diagonal (zero on anchors), `mask` (or nullptr) the anchors.
   template <class ApplyA>
   void apply(const Row_block& R, Row_block& out, ApplyA&& apply_A, const Eigen::VectorXd& inv_diag,
-             const char* mask)
+             const char* mask, int slot = 0)
   {
+    Workspace& w = m_work[slot];
     const double om = m_settings.jacobi_damping;
     if(!m_settings.multiplicative) {
       out.noalias() = (om * inv_diag).asDiagonal() * R;
-      coarse_correct(R, out, mask);
+      coarse_correct(R, out, mask, w);
       return;
     }
     // symmetric V-cycle: pre-smooth, coarse correction, post-smooth
     out.noalias() = (om * inv_diag).asDiagonal() * R;
-    apply_A(out, m_w1);
-    m_w2 = R - m_w1;
-    coarse_correct(m_w2, out, mask);
-    apply_A(out, m_w1);
-    m_w2 = R - m_w1;
-    out.noalias() += (om * inv_diag).asDiagonal() * m_w2;
+    apply_A(out, w.w1);
+    w.w2 = R - w.w1;
+    coarse_correct(w.w2, out, mask, w);
+    apply_A(out, w.w1);
+    w.w2 = R - w.w1;
+    out.noalias() += (om * inv_diag).asDiagonal() * w.w2;
   }
 
   Eigen::Index coarse_size() const { return m_P.cols(); }
   const SpMat& prolongation() const { return m_P; }
   bool built() const { return m_built; }
-  const Sparse_cholesky& coarse_cholesky() const { return m_coarse; }
+  const Sparse_cholesky& coarse_cholesky() const { return m_work[0].coarse; }
 
 private:
+  // The per-solve state: coarse matrix values and factor, work vectors.
+  struct Workspace
+  {
+    SpMat matrix; // the coarse pattern with this solve's values
+    Sparse_cholesky coarse{Cholesky_ordering::Automatic};
+    bool ready = false;
+    Row_block w1, w2, w3, wc;
+    Eigen::MatrixXd bc, xc;
+#ifdef CGAL_POINT_SET_EMD_3_TRACE_SOLVES
+    double trace_p = 0, trace_c = 0;
+#endif
+  };
+
   // out += mask(P Ac⁻¹ Pᵀ W); W vanishes on the anchors, so PᵀW = P̂ᵀW.
-  void coarse_correct(const Row_block& W, Row_block& out, const char* mask)
+  void coarse_correct(const Row_block& W, Row_block& out, const char* mask, Workspace& w)
   {
     const bool par = m_settings.parallel;
 #ifdef CGAL_POINT_SET_EMD_3_TRACE_SOLVES
     auto t0 = std::chrono::steady_clock::now();
 #endif
-    sparse_times_block(m_Pt, W, m_wc, par);
-    m_bc = m_wc; // column-major copy for the coarse solve
+    sparse_times_block(m_Pt, W, w.wc, par);
+    w.bc = w.wc; // column-major copy for the coarse solve
 #ifdef CGAL_POINT_SET_EMD_3_TRACE_SOLVES
     auto t1 = std::chrono::steady_clock::now();
 #endif
-    m_coarse.solve(m_bc, m_xc);
+    w.coarse.solve(w.bc, w.xc);
 #ifdef CGAL_POINT_SET_EMD_3_TRACE_SOLVES
     auto t2 = std::chrono::steady_clock::now();
 #endif
-    m_wc = m_xc;
-    sparse_times_block(m_Pr, m_wc, m_w3, par, nullptr, mask);
-    out += m_w3;
+    w.wc = w.xc;
+    sparse_times_block(m_Pr, w.wc, w.w3, par, nullptr, mask);
+    out += w.w3;
 #ifdef CGAL_POINT_SET_EMD_3_TRACE_SOLVES
     auto t3 = std::chrono::steady_clock::now();
-    trace_p += std::chrono::duration<double>(t1 - t0 + t3 - t2).count();
-    trace_c += std::chrono::duration<double>(t2 - t1).count();
+    w.trace_p += std::chrono::duration<double>(t1 - t0 + t3 - t2).count();
+    w.trace_c += std::chrono::duration<double>(t2 - t1).count();
 #endif
   }
 #ifdef CGAL_POINT_SET_EMD_3_TRACE_SOLVES
 public:
-  double trace_p = 0, trace_c = 0; // seconds in the prolongation products, coarse solves
+  // seconds in the prolongation products, coarse solves
+  double trace_p() const { return m_work[0].trace_p + m_work[1].trace_p; }
+  double trace_c() const { return m_work[0].trace_c + m_work[1].trace_c; }
 private:
 #endif
 
-  bool finish(std::vector<double>& vals, const std::vector<char>* empty)
+  bool finish(std::vector<double>& vals, const std::vector<char>* empty, Workspace& w)
   {
     const Eigen::Index nc = m_P.cols();
     double dmax = 0.;
@@ -454,8 +490,8 @@ private:
             vals[std::size_t(p)] = (idx[p] == j) ? dmax : 0.;
     }
     for(Eigen::Index j = 0; j < nc; ++j) vals[m_diag_pos[std::size_t(j)]] += 1e-12 * dmax;
-    std::copy(vals.begin(), vals.end(), m_pattern.valuePtr());
-    return m_coarse.factorize(m_pattern);
+    std::copy(vals.begin(), vals.end(), w.matrix.valuePtr());
+    return w.coarse.factorize(w.matrix);
   }
 
   std::size_t find(Eigen::Index i, Eigen::Index j) const
@@ -616,10 +652,8 @@ private:
   SpMat m_pattern;            // upper triangle of the coarse pattern
   std::vector<double> m_base, m_ptp;
   std::vector<std::size_t> m_diag_pos;
-  Sparse_cholesky m_coarse{Cholesky_ordering::Automatic};
   bool m_built = false;
-  Row_block m_w1, m_w2, m_w3, m_wc;
-  Eigen::MatrixXd m_bc, m_xc;
+  Workspace m_work[2];
 };
 
 
@@ -641,7 +675,8 @@ enum class Envelope_strategy
   PCG_jacobi,
   /// Preconditioned conjugate gradient with a two-level preconditioner: Jacobi plus a
   /// coarse-space correction.  The coarse space (smoothed aggregation over the kNN graph)
-  /// is built once in the constructor; per call, the small coarse matrix
+  /// is built once, by the first call that needs it (densely anchored calls use Jacobi,
+  /// see `Envelope_solver_options::jacobi_anchor_fraction`); per call, the small coarse matrix
   /// P̂ᵀ((LᵀL)_FF + m²D)P̂ (P̂ = prolongation with anchor rows removed) is factorised.
   /// With the linear coarse space (point coordinates given), 30-75 iterations at
   /// tolerance 1e-8 whatever the anchor density (measured from 20 000 down to 4
@@ -782,33 +817,100 @@ public:
     if(f.size() != n)
       throw std::invalid_argument("Envelope_solver::interpolate: f has the wrong size");
     if(m_order.is_identity())
-      return interpolate_in_internal_order(anchors, f, m, initial_guess);
-    std::vector<std::size_t> a(anchors.size());
-    for(std::size_t t = 0; t < anchors.size(); ++t) {
-      if(anchors[t] >= static_cast<std::size_t>(n))
-        throw std::out_of_range("Envelope_solver::interpolate: anchor index");
-      a[t] = m_order.new_index(anchors[t]);
-    }
-    Eigen::VectorXd guess;
-    if(initial_guess != nullptr && initial_guess->size() == n)
-      guess = m_order.rows_to_internal(*initial_guess);
+      return interpolate_in_internal_order(anchors, f, m, initial_guess, 0, m_report);
+    const std::vector<std::size_t> a = anchors_to_internal(anchors);
+    const Eigen::VectorXd guess = guess_to_internal(initial_guess);
     const Eigen::VectorXd g = interpolate_in_internal_order(
-      a, m_order.rows_to_internal(f), m, guess.size() ? &guess : nullptr);
+      a, m_order.rows_to_internal(f), m, guess.size() ? &guess : nullptr, 0, m_report);
     return m_order.rows_to_external(g);
   }
 
-private:
-  Eigen::VectorXd interpolate_in_internal_order(const std::vector<std::size_t>& anchors,
-                                                const Eigen::VectorXd& f, double m,
-                                                const Eigen::VectorXd* initial_guess)
+  /// The upper and lower envelopes of one sifting step: `interpolate(maxima, f, m,
+  /// upper_guess)` and `interpolate(minima, f, m, lower_guess)`, computed concurrently
+  /// when the options ask for parallel products and TBB is linked (each solve then has
+  /// its own coarse factor and work vectors); the results are the same either way.
+  /// `last_report()` and `last_second_report()` describe the two solves.
+  std::pair<Eigen::VectorXd, Eigen::VectorXd>
+  interpolate_pair(const std::vector<std::size_t>& maxima, const std::vector<std::size_t>& minima,
+                   const Eigen::VectorXd& f, double m,
+                   const Eigen::VectorXd* upper_guess = nullptr,
+                   const Eigen::VectorXd* lower_guess = nullptr)
   {
     const Eigen::Index n = m_L.rows();
-    m_report = Envelope_solve_report();
-    m_report.strategy = m_options.strategy;
+    if(f.size() != n)
+      throw std::invalid_argument("Envelope_solver::interpolate: f has the wrong size");
+    const bool identity = m_order.is_identity();
+    const std::vector<std::size_t> a = identity ? maxima : anchors_to_internal(maxima);
+    const std::vector<std::size_t> b = identity ? minima : anchors_to_internal(minima);
+    const Eigen::VectorXd fi = identity ? f : Eigen::VectorXd(m_order.rows_to_internal(f));
+    const Eigen::VectorXd ga = (identity && upper_guess) ? *upper_guess : guess_to_internal(upper_guess);
+    const Eigen::VectorXd gb = (identity && lower_guess) ? *lower_guess : guess_to_internal(lower_guess);
+    // the shared state is set up before the two solves start
+    const bool two_level = m_options.strategy == Envelope_strategy::PCG_two_level &&
+                           (!densely_anchored(a) || !densely_anchored(b));
+    if(two_level && !m_two_level.built())
+      build_two_level();
+    Eigen::VectorXd upper, lower;
+    auto solve_upper = [&] {
+      upper = interpolate_in_internal_order(a, fi, m, ga.size() == n ? &ga : nullptr, 0, m_report);
+    };
+    auto solve_lower = [&] {
+      lower = interpolate_in_internal_order(b, fi, m, gb.size() == n ? &gb : nullptr, 1, m_second_report);
+    };
+    bool concurrent = m_options.parallel && m_options.strategy != Envelope_strategy::Direct &&
+                      m_options.strategy != Envelope_strategy::PCG_shifted_cholesky;
+    if(concurrent && two_level)
+      concurrent = m_two_level.prepare_workspace(1);
+#ifdef CGAL_LINKED_WITH_TBB
+    if(concurrent)
+      tbb::parallel_invoke(solve_upper, solve_lower);
+    else
+#endif
+    {
+      solve_upper();
+      solve_lower();
+    }
+    if(identity)
+      return {upper, lower};
+    return {m_order.rows_to_external(upper), m_order.rows_to_external(lower)};
+  }
+
+  const Envelope_solve_report& last_second_report() const { return m_second_report; }
+
+private:
+  std::vector<std::size_t> anchors_to_internal(const std::vector<std::size_t>& anchors) const
+  {
+    const std::size_t n = std::size_t(m_L.rows());
+    std::vector<std::size_t> a(anchors.size());
+    for(std::size_t t = 0; t < anchors.size(); ++t) {
+      if(anchors[t] >= n)
+        throw std::out_of_range("Envelope_solver::interpolate: anchor index");
+      a[t] = m_order.new_index(anchors[t]);
+    }
+    return a;
+  }
+
+  Eigen::VectorXd guess_to_internal(const Eigen::VectorXd* guess) const
+  {
+    if(guess == nullptr || guess->size() != m_L.rows())
+      return Eigen::VectorXd();
+    return m_order.rows_to_internal(*guess);
+  }
+
+  // `slot`: the workspace of the two-level preconditioner (0 or 1; concurrent calls
+  // use different ones); `report` receives what the call did.
+  Eigen::VectorXd interpolate_in_internal_order(const std::vector<std::size_t>& anchors,
+                                                const Eigen::VectorXd& f, double m,
+                                                const Eigen::VectorXd* initial_guess, int slot,
+                                                Envelope_solve_report& report)
+  {
+    const Eigen::Index n = m_L.rows();
+    report = Envelope_solve_report();
+    report.strategy = m_options.strategy;
     if(f.size() != n)
       throw std::invalid_argument("Envelope_solver::interpolate: f has the wrong size");
     if(anchors.empty()) {
-      m_report.success = true;
+      report.success = true;
       return Eigen::VectorXd::Zero(n);
     }
 
@@ -852,19 +954,20 @@ private:
 
     Eigen::VectorXd g;
     if(m_options.strategy == Envelope_strategy::Direct)
-      g = solve_direct(is_anchor, fhat, D, b);
+      g = solve_direct(is_anchor, fhat, D, b, report);
     else {
-      g = solve_pcg(is_anchor, fhat, mean_anchor, D, b, initial_guess);
-      if(!m_report.success && m_options.direct_fallback) {
+      g = solve_pcg(is_anchor, fhat, mean_anchor, D, b, initial_guess, slot, report);
+      if(!report.success && m_options.direct_fallback) {
+        std::lock_guard<std::mutex> lock(*m_direct_mutex); // one direct solve at a time
         if(!m_direct_ready) {
           if(m_Aupper.size() == 0)
             m_Aupper = normal_matrix_upper();
           setup_direct();
         }
-        const int its = m_report.iterations;
-        g = solve_direct(is_anchor, fhat, D, b);
-        m_report.iterations = its;
-        m_report.strategy = Envelope_strategy::Direct;
+        const int its = report.iterations;
+        g = solve_direct(is_anchor, fhat, D, b, report);
+        report.iterations = its;
+        report.strategy = Envelope_strategy::Direct;
       }
     }
     for(std::size_t a : anchors) g[Eigen::Index(a)] = f[Eigen::Index(a)];
@@ -928,7 +1031,8 @@ private:
   }
 
   Eigen::VectorXd solve_direct(const std::vector<char>& is_anchor, const Eigen::VectorXd& fhat,
-                               const Eigen::VectorXd& D, const Eigen::VectorXd& b)
+                               const Eigen::VectorXd& D, const Eigen::VectorXd& b,
+                               Envelope_solve_report& report)
   {
     Sparse_cholesky& chol = (m_options.strategy == Envelope_strategy::Direct)
                               ? m_cholesky : m_direct_cholesky;
@@ -947,19 +1051,20 @@ private:
     Eigen::VectorXd rhs = b;
     for(Eigen::Index i = 0; i < n; ++i)
       if(is_anchor[std::size_t(i)]) rhs[i] = m_diagA[i] * fhat[i];
-    m_report.success = m_direct_ready && chol.factorize(B);
-    if(!m_report.success)
+    report.success = m_direct_ready && chol.factorize(B);
+    if(!report.success)
       return fhat;
     Eigen::MatrixXd X;
-    m_report.success = chol.solve(Eigen::MatrixXd(rhs), X);
-    if(!m_report.success)
+    report.success = chol.solve(Eigen::MatrixXd(rhs), X);
+    if(!report.success)
       return fhat;
     return X.col(0);
   }
 
   Eigen::VectorXd solve_pcg(const std::vector<char>& is_anchor, const Eigen::VectorXd& fhat,
                             double mean_anchor, const Eigen::VectorXd& D,
-                            const Eigen::VectorXd& b, const Eigen::VectorXd* initial_guess)
+                            const Eigen::VectorXd& b, const Eigen::VectorXd* initial_guess,
+                            int slot, Envelope_solve_report& report)
   {
     const Eigen::Index n = m_L.rows();
     const bool par = m_options.parallel;
@@ -976,20 +1081,20 @@ private:
                         (m_options.strategy == Envelope_strategy::PCG_two_level &&
                          densely_anchored(is_anchor));
     const bool two_level = m_options.strategy == Envelope_strategy::PCG_two_level && !jacobi;
-    m_report.strategy = jacobi ? Envelope_strategy::PCG_jacobi : m_options.strategy;
+    report.strategy = jacobi ? Envelope_strategy::PCG_jacobi : m_options.strategy;
     if(jacobi || two_level) {
       inv_diag = (m_diagA + D).cwiseInverse();
       mask(inv_diag, is_anchor);
     }
     const auto t_setup = std::chrono::steady_clock::now();
     if(two_level && !m_two_level.built())
-      build_two_level();
-    if(two_level && !m_two_level.set_anchors(m_L, is_anchor, D)) {
-      m_report.success = false;
+      build_two_level(); // interpolate_pair() builds it before its concurrent solves
+    if(two_level && !m_two_level.set_anchors(m_L, is_anchor, D, slot)) {
+      report.success = false;
       return fhat;
     }
     const auto t_iter = std::chrono::steady_clock::now();
-    m_report.setup_seconds = std::chrono::duration<double>(t_iter - t_setup).count();
+    report.setup_seconds = std::chrono::duration<double>(t_iter - t_setup).count();
     Eigen::MatrixXd Zc;
     auto apply_P = [&](const Row_block& r, Row_block& out) {
       if(jacobi) {
@@ -997,7 +1102,7 @@ private:
         return;
       }
       if(two_level) {
-        m_two_level.apply(r, out, apply_A, inv_diag, msk);
+        m_two_level.apply(r, out, apply_A, inv_diag, msk, slot);
         return;
       }
       m_cholesky.solve(Eigen::MatrixXd(r), Zc); // r vanishes on Λ already
@@ -1006,7 +1111,7 @@ private:
         if(is_anchor[std::size_t(i)]) out.row(i).setZero();
     };
     if(m_options.strategy == Envelope_strategy::PCG_shifted_cholesky && !m_prec_ok) {
-      m_report.success = false;
+      report.success = false;
       return fhat;
     }
 
@@ -1026,10 +1131,10 @@ private:
     const double tol = (rn > 0.) ? m_options.tolerance * bn / rn : m_options.tolerance;
     PCG_report rep = block_conjugate_gradient(apply_A, apply_P, rhs, x, tol,
                                               m_options.max_iterations);
-    m_report.iterations = rep.iterations;
-    m_report.relative_residual = (bn > 0.) ? rep.relative_residual * rn / bn : 0.;
-    m_report.success = rep.converged;
-    m_report.iteration_seconds =
+    report.iterations = rep.iterations;
+    report.relative_residual = (bn > 0.) ? rep.relative_residual * rn / bn : 0.;
+    report.success = rep.converged;
+    report.iteration_seconds =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - t_iter).count();
     Eigen::VectorXd g = g0 + Eigen::VectorXd(x.col(0));
     for(Eigen::Index i = 0; i < n; ++i)
@@ -1037,13 +1142,18 @@ private:
     return g;
   }
 
-  bool densely_anchored(const std::vector<char>& is_anchor) const
+  bool densely_anchored(std::size_t anchors) const
   {
     const double fraction = m_options.jacobi_anchor_fraction;
-    if(!(fraction > 0.) || is_anchor.empty())
-      return false;
-    const std::size_t anchors = std::size_t(std::count(is_anchor.begin(), is_anchor.end(), char(1)));
-    return double(anchors) >= fraction * double(is_anchor.size());
+    return fraction > 0. && m_L.rows() > 0 && double(anchors) >= fraction * double(m_L.rows());
+  }
+  bool densely_anchored(const std::vector<std::size_t>& anchors) const
+  {
+    return densely_anchored(anchors.size());
+  }
+  bool densely_anchored(const std::vector<char>& is_anchor) const
+  {
+    return densely_anchored(std::size_t(std::count(is_anchor.begin(), is_anchor.end(), char(1))));
   }
 
   void build_two_level()
@@ -1069,7 +1179,8 @@ private:
   Sparse_cholesky m_direct_cholesky; // Direct fallback of the iterative strategies
   bool m_prec_ok = false;
   bool m_direct_ready = false;
-  Envelope_solve_report m_report;
+  Envelope_solve_report m_report, m_second_report;
+  std::unique_ptr<std::mutex> m_direct_mutex{new std::mutex()};
 };
 
 /// How `Reconstruction_solver` solves its system.

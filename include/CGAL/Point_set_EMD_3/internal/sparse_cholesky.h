@@ -128,6 +128,31 @@ public:
     return true;
   }
 
+  /// The symbolic analysis of `other` (analysed on `pattern`), for a second numeric
+  /// factorisation of the same pattern that can run concurrently with `other`'s: with
+  /// CHOLMOD the symbolic factor is copied, with its own workspace; otherwise `pattern`
+  /// is analysed again.
+  bool copy_analysis(const Sparse_cholesky& other, const SpMat& pattern)
+  {
+    if(!other.m_analyzed)
+      return false;
+#ifdef CGAL_POINT_SET_EMD_3_USE_CHOLMOD
+    *this = Sparse_cholesky(other.m_ordering);
+    m_factor = cholmod_copy_factor(other.m_factor, m_common.get());
+    if(m_factor == nullptr || m_common->status < CHOLMOD_OK) {
+      free_factor();
+      return false;
+    }
+    m_n = other.m_n;
+    m_analyzed = true;
+    m_info = Eigen::Success;
+    return true;
+#else
+    *this = Sparse_cholesky(other.m_ordering);
+    return analyze(pattern);
+#endif
+  }
+
   /// Numeric factorisation of a matrix with the pattern given to `analyze()`.
   bool factorize(const SpMat& A)
   {
