@@ -368,11 +368,14 @@ int main(int argc, char** argv)
       st.opt.parallel = v.find('q') == std::string::npos;       // 'q': sequential products
       st.opt.tolerance = vtol;
       st.opt.direct_fallback = false;
+      st.opt.jacobi_anchor_fraction = 0; // study the two-level preconditioner at every density
       strats.push_back(st);
     }
     for(const Strat& st : strats) {
       double ts = now();
       PSE::Envelope_solver S(P.L, P.nb, st.opt);
+      if(st.opt.strategy == PSE::Envelope_strategy::PCG_two_level)
+        S.interpolate(std::vector<std::size_t>{0}, Eigen::VectorXd::Zero(P.L.rows())); // builds the coarse space (the set-up time includes one coarse factorisation)
       ts = now() - ts;
       if(st.opt.strategy == PSE::Envelope_strategy::PCG_two_level)
         std::printf("  %-28s setup %6.2fs  coarse unknowns %ld\n", st.name.c_str(), ts, long(S.coarse_size()));

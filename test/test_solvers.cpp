@@ -207,8 +207,16 @@ static void test_solvers_with_coordinates()
   EI::Envelope_solver_options sequential_options = by_default;
   sequential_options.parallel = false;
   EI::Envelope_solver paired(L, nb.index, by_default, &xyz), sequential(L, nb.index, sequential_options, &xyz);
+  // Repeated anchors: dense by the length of the lists, sparse by their distinct
+  // entries (the solves decide on the distinct ones; the pair must agree with them).
+  std::vector<std::size_t> repeated_maxima, repeated_minima;
+  while (double(repeated_maxima.size()) < 2 * by_default.jacobi_anchor_fraction * double(n)) {
+    repeated_maxima.insert(repeated_maxima.end(), sparse.begin(), sparse.end());
+    repeated_minima.insert(repeated_minima.end(), sparse_minima.begin(), sparse_minima.end());
+  }
   const std::vector<std::size_t>* pairs[][2] = {{&sparse, &sparse_minima}, {&maxima, &sparse_minima},
-                                                {&maxima, &P.minima}};
+                                                {&maxima, &P.minima},
+                                                {&repeated_maxima, &repeated_minima}};
   for (double m : {0.0, 0.1 * mean_diag})
     for (const auto& pair : pairs) {
       const auto both = paired.interpolate_pair(*pair[0], *pair[1], f, m);

@@ -7,6 +7,7 @@
 #ifndef CGAL_POINT_SET_EMD_3_INTERNAL_ENVELOPE_SOLVER_H
 #define CGAL_POINT_SET_EMD_3_INTERNAL_ENVELOPE_SOLVER_H
 
+#include <CGAL/assertions.h>
 #include <CGAL/Point_set_EMD_3/internal/locality.h>
 #include <CGAL/Point_set_EMD_3/internal/sparse_cholesky.h>
 
@@ -775,7 +776,7 @@ public:
     const auto tc2 = std::chrono::steady_clock::now();
 #endif
     m_neighbors = m_order.neighbors_to_internal(neighbors, m_k);
-    const std::vector<Eigen::Vector3d> ordered_points =
+    std::vector<Eigen::Vector3d> ordered_points =
       (points != nullptr) ? m_order.values_to_internal(*points) : std::vector<Eigen::Vector3d>();
     m_L.makeCompressed();
     m_Lr = Sp_row_matrix(m_L);         // L, row-major; Lᵀ is read from the arrays of m_L
@@ -845,10 +846,11 @@ public:
     const Eigen::VectorXd fi = identity ? f : Eigen::VectorXd(m_order.rows_to_internal(f));
     const Eigen::VectorXd ga = (identity && upper_guess) ? *upper_guess : guess_to_internal(upper_guess);
     const Eigen::VectorXd gb = (identity && lower_guess) ? *lower_guess : guess_to_internal(lower_guess);
-    // the shared state is set up before the two solves start
+    // the shared state is set up before the two solves start (solve_pcg() decides on
+    // the same distinct-anchor counts)
     const bool two_level = m_options.strategy == Envelope_strategy::PCG_two_level &&
-                           (!densely_anchored(a) || !densely_anchored(b));
-    if(two_level && !m_two_level.built())
+                           (!densely_anchored(distinct_anchors(a)) || !densely_anchored(distinct_anchors(b)));
+    if(two_level)
       build_two_level();
     Eigen::VectorXd upper, lower;
     auto solve_upper = [&] {
@@ -1087,8 +1089,8 @@ private:
       mask(inv_diag, is_anchor);
     }
     const auto t_setup = std::chrono::steady_clock::now();
-    if(two_level && !m_two_level.built())
-      build_two_level(); // interpolate_pair() builds it before its concurrent solves
+    if(two_level)
+      build_two_level(); // a no-op after the first call; interpolate_pair() calls it first
     if(two_level && !m_two_level.set_anchors(m_L, is_anchor, D, slot)) {
       report.success = false;
       return fhat;
@@ -1142,22 +1144,33 @@ private:
     return g;
   }
 
+  std::size_t distinct_anchors(const std::vector<std::size_t>& anchors) const
+  {
+    const std::size_t n = std::size_t(m_L.rows());
+    std::vector<char> seen(n, 0);
+    std::size_t count = 0;
+    for(std::size_t a : anchors)
+      if(a < n && !seen[a]) { seen[a] = 1; ++count; }
+    return count;
+  }
+
   bool densely_anchored(std::size_t anchors) const
   {
     const double fraction = m_options.jacobi_anchor_fraction;
     return fraction > 0. && m_L.rows() > 0 && double(anchors) >= fraction * double(m_L.rows());
-  }
-  bool densely_anchored(const std::vector<std::size_t>& anchors) const
-  {
-    return densely_anchored(anchors.size());
   }
   bool densely_anchored(const std::vector<char>& is_anchor) const
   {
     return densely_anchored(std::size_t(std::count(is_anchor.begin(), is_anchor.end(), char(1))));
   }
 
+  // Builds the coarse space once; a failed build is not retried (the solves then fall
+  // back to Direct).
   void build_two_level()
   {
+    if(m_two_level_tried)
+      return;
+    m_two_level_tried = true;
     const std::size_t n = std::size_t(m_L.rows());
     std::vector<std::size_t> adj_ptr(n + 1);
     for(std::size_t i = 0; i <= n; ++i) adj_ptr[i] = i * m_k;
@@ -1180,6 +1193,7 @@ private:
   bool m_prec_ok = false;
   bool m_direct_ready = false;
   Envelope_solve_report m_report, m_second_report;
+  bool m_two_level_tried = false;
   std::unique_ptr<std::mutex> m_direct_mutex{new std::mutex()};
 };
 

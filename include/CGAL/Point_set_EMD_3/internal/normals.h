@@ -167,6 +167,8 @@ inline void orient_normals_by_spanning_tree(const Local_points& cloud, const Nei
 {
   typedef std::uint32_t Index; // L has int indices: n < 2^31
   const std::size_t n = cloud.size(), k = nb.k;
+  if (n >= std::size_t(std::numeric_limits<std::int32_t>::max()))
+    throw Invalid_input("too many points for the normal orientation (at most 2^31 - 2)");
   // symmetric adjacency (CSR) of the edges i-j, j > i, j in N_k(i)
   std::vector<std::size_t> degree(n + 1, 0);
   for (std::size_t i = 0; i < n; ++i)
