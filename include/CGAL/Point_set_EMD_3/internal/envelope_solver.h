@@ -43,21 +43,6 @@ typedef Eigen::SparseMatrix<double, Eigen::RowMajor, int> Sp_row_matrix;
 /// n x r block of vectors, row-major so that one sparse row meets all r columns at once.
 typedef Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> Row_block;
 
-/// Aᵀ in row-major storage: the same three arrays as the compressed column-major A,
-/// copied without any transposition work.
-inline Sp_row_matrix row_major_transpose(const Eigen::SparseMatrix<double, Eigen::ColMajor, int>& A)
-{
-  Eigen::SparseMatrix<double, Eigen::ColMajor, int> Ac;
-  const Eigen::SparseMatrix<double, Eigen::ColMajor, int>* a = &A;
-  if(!A.isCompressed()) { Ac = A; Ac.makeCompressed(); a = &Ac; }
-  Sp_row_matrix B(a->cols(), a->rows());
-  B.resizeNonZeros(a->nonZeros());
-  std::copy(a->outerIndexPtr(), a->outerIndexPtr() + a->outerSize() + 1, B.outerIndexPtr());
-  std::copy(a->innerIndexPtr(), a->innerIndexPtr() + a->nonZeros(), B.innerIndexPtr());
-  std::copy(a->valuePtr(), a->valuePtr() + a->nonZeros(), B.valuePtr());
-  return B;
-}
-
 /// The arrays of a compressed row-major sparse matrix, not owned.  A compressed
 /// column-major A has the arrays of Aᵀ in row-major storage, so its transpose can be
 /// multiplied without a copy (`transposed_csr()`): at 1M points a copy of L costs about
@@ -817,8 +802,6 @@ public:
     const Eigen::Index n = m_L.rows();
     if(f.size() != n)
       throw std::invalid_argument("Envelope_solver::interpolate: f has the wrong size");
-    if(m_order.is_identity())
-      return interpolate_in_internal_order(anchors, f, m, initial_guess, 0, m_report);
     const std::vector<std::size_t> a = anchors_to_internal(anchors);
     const Eigen::VectorXd guess = guess_to_internal(initial_guess);
     const Eigen::VectorXd g = interpolate_in_internal_order(
@@ -840,12 +823,9 @@ public:
     const Eigen::Index n = m_L.rows();
     if(f.size() != n)
       throw std::invalid_argument("Envelope_solver::interpolate: f has the wrong size");
-    const bool identity = m_order.is_identity();
-    const std::vector<std::size_t> a = identity ? maxima : anchors_to_internal(maxima);
-    const std::vector<std::size_t> b = identity ? minima : anchors_to_internal(minima);
-    const Eigen::VectorXd fi = identity ? f : Eigen::VectorXd(m_order.rows_to_internal(f));
-    const Eigen::VectorXd ga = (identity && upper_guess) ? *upper_guess : guess_to_internal(upper_guess);
-    const Eigen::VectorXd gb = (identity && lower_guess) ? *lower_guess : guess_to_internal(lower_guess);
+    const std::vector<std::size_t> a = anchors_to_internal(maxima), b = anchors_to_internal(minima);
+    const Eigen::VectorXd fi = m_order.rows_to_internal(f);
+    const Eigen::VectorXd ga = guess_to_internal(upper_guess), gb = guess_to_internal(lower_guess);
     // the shared state is set up before the two solves start (solve_pcg() decides on
     // the same distinct-anchor counts)
     const bool two_level = m_options.strategy == Envelope_strategy::PCG_two_level &&
@@ -872,8 +852,6 @@ public:
       solve_upper();
       solve_lower();
     }
-    if(identity)
-      return {upper, lower};
     return {m_order.rows_to_external(upper), m_order.rows_to_external(lower)};
   }
 

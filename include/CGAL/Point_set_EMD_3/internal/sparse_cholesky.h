@@ -136,8 +136,9 @@ public:
   {
     if(!other.m_analyzed)
       return false;
-#ifdef CGAL_POINT_SET_EMD_3_USE_CHOLMOD
     *this = Sparse_cholesky(other.m_ordering);
+#ifdef CGAL_POINT_SET_EMD_3_USE_CHOLMOD
+    (void)pattern; // the copy carries the analysis
     m_factor = cholmod_copy_factor(other.m_factor, m_common.get());
     if(m_factor == nullptr || m_common->status < CHOLMOD_OK) {
       free_factor();
@@ -148,7 +149,6 @@ public:
     m_info = Eigen::Success;
     return true;
 #else
-    *this = Sparse_cholesky(other.m_ordering);
     return analyze(pattern);
 #endif
   }
