@@ -40,7 +40,7 @@ std::vector<Vec3> signal_normals(std::vector<Vec3> given, const Local_geometry& 
 {
   if (!given.empty())
     return given;
-  return estimate_oriented_normals<ConcurrencyTag>(g.cloud, g.neighborhood);
+  return estimate_oriented_normals<ConcurrencyTag>(g.cloud, g.neighborhood, g.frames);
 }
 
 } // namespace internal

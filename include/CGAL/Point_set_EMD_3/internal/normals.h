@@ -56,8 +56,9 @@ std::vector<Vec3> read_normals(const PointRange& points, NormalMap normal_map)
 
 /// The normal of the degree-2 jet fitted at point i, as `CGAL::Monge_via_jet_fitting`
 /// (degree 2, Monge degree 1) defines it: the points are the point and its k nearest
-/// neighbours; the fitting frame is their principal-component frame (covariance about
-/// their centroid, height along the axis of least variance) with its origin at p_i;
+/// neighbours; the fitting frame is their principal-component frame `frame`
+/// (`principal_frame()`: covariance about their centroid, height along the axis of
+/// least variance, already computed for the Laplacian) with its origin at p_i;
 /// the height is fitted in the least-squares sense by
 ///   z = a0 + a1 x + a2 y + a3 x²/2 + a4 x y + a5 y²/2,
 /// with x and y divided by the mean of |x| and |y| (CGAL's column scaling), and the
@@ -67,25 +68,19 @@ std::vector<Vec3> read_normals(const PointRange& points, NormalMap normal_map)
 /// from CGAL's by about 1e-11 (measured at 100k points).  Returns false when the
 /// columns are rank-deficient (e.g. collinear neighbours) or the result is not finite;
 /// the caller then uses CGAL's fit, which returns the minimum-norm solution.
-inline bool jet_normal_by_qr(const Local_points& cloud, const Neighborhood& nb, std::size_t i,
-                             Vec3& normal)
+inline bool jet_normal_by_qr(const Local_points& cloud, const Neighborhood& nb,
+                             const Local_frame& frame, std::size_t i, Vec3& normal)
 {
   typedef Eigen::Matrix<double, Eigen::Dynamic, 6> Design;
   const std::size_t k = nb.k, m = k + 1;
   const std::size_t* nbr = nb.neighbors(i);
   const Vec3& pi = cloud.local[i];
-  Vec3 centroid = Vec3::Zero(); // relative to p_i, which is at 0
-  for (std::size_t a = 0; a < k; ++a)
-    centroid += cloud.local[nbr[a]] - pi;
-  centroid /= double(m);
-  Eigen::Matrix3d cov = centroid * centroid.transpose();
-  for (std::size_t a = 0; a < k; ++a) {
-    const Vec3 d = cloud.local[nbr[a]] - pi - centroid;
-    cov += d * d.transpose();
-  }
-  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig(cov);
-  // world -> fitting frame: rows are the axes of decreasing variance
-  const Eigen::Matrix3d to_fitting = eig.eigenvectors().rowwise().reverse().transpose();
+  // world -> fitting frame: rows are the axes of decreasing variance (the two tangent
+  // axes may be any orthonormal pair: the fitted jet does not depend on it)
+  Eigen::Matrix3d to_fitting;
+  to_fitting.row(0) = frame.tangent1.transpose();
+  to_fitting.row(1) = frame.tangent2.transpose();
+  to_fitting.row(2) = frame.normal.transpose();
   Eigen::Matrix<double, Eigen::Dynamic, 3> q(m, 3);
   q.row(0).setZero();
   for (std::size_t a = 0; a < k; ++a)
@@ -116,14 +111,16 @@ inline bool jet_normal_by_qr(const Local_points& cloud, const Neighborhood& nb, 
 }
 
 /// Jet normals as `CGAL::jet_estimate_normals()` with `nb.k` computes them: a jet fit
-/// of degree 2 over the point and its k nearest neighbours (`jet_normal_by_qr()`, or
+/// of degree 2 over the point and its k nearest neighbours in the principal frames
+/// `frames` of `compute_principal_frames()` (`jet_normal_by_qr()`, or
 /// `CGAL::Monge_via_jet_fitting` itself where that fit is rank-deficient).  A degree-2
 /// jet has 6 coefficients: with k < 5 neighbours (CGAL's fit would violate its
 /// precondition) the normal is the principal-component normal, the degree-1 fit.
 /// Reuses the package's neighbourhoods instead of a second kd-tree.  Unit vectors,
 /// unoriented.
 template <typename ConcurrencyTag>
-std::vector<Vec3> jet_normals(const Local_points& cloud, const Neighborhood& nb)
+std::vector<Vec3> jet_normals(const Local_points& cloud, const Neighborhood& nb,
+                              const std::vector<Local_frame>& frames)
 {
   typedef CGAL::Simple_cartesian<double> K;
   typedef CGAL::Monge_via_jet_fitting<K, K, CGAL::Eigen_svd> Monge_fit;
@@ -131,10 +128,10 @@ std::vector<Vec3> jet_normals(const Local_points& cloud, const Neighborhood& nb)
   std::vector<Vec3> normals(n, Vec3::UnitZ());
   for_each_index<ConcurrencyTag>(0, n, [&](std::size_t i) {
     if (k < 5) {
-      normals[i] = principal_frame(cloud, nb, i).normal;
+      normals[i] = frames[i].normal;
       return;
     }
-    if (jet_normal_by_qr(cloud, nb, i, normals[i]))
+    if (jet_normal_by_qr(cloud, nb, frames[i], i, normals[i]))
       return;
     std::vector<K::Point_3> patch;
     patch.reserve(k + 1);
@@ -280,9 +277,10 @@ inline void orient_normals_by_spanning_tree(const Local_points& cloud, const Nei
 /// followed by `mst_orient_normals()` with the same k compute them.  Works on the
 /// local coordinates, so a translation of the cloud changes nothing.
 template <typename ConcurrencyTag>
-std::vector<Vec3> estimate_oriented_normals(const Local_points& cloud, const Neighborhood& nb)
+std::vector<Vec3> estimate_oriented_normals(const Local_points& cloud, const Neighborhood& nb,
+                                            const std::vector<Local_frame>& frames)
 {
-  std::vector<Vec3> normals = jet_normals<ConcurrencyTag>(cloud, nb);
+  std::vector<Vec3> normals = jet_normals<ConcurrencyTag>(cloud, nb, frames);
   orient_normals_by_spanning_tree(cloud, nb, normals);
   return normals;
 }
