@@ -198,9 +198,10 @@ static void test_solvers_with_coordinates()
             what + ": PCG iterations, linear / constant coarse space", double(its_linear) / its_constant);
     }
 
-  // interpolate_pair(), as decompose_signal() calls it: the two envelopes are solved
-  // concurrently (with TBB), each with its own coarse factor, and must equal two
-  // interpolate() calls, whatever the strategy each pair member takes.
+  // interpolate_pair(), as decompose_signal() calls it: the two envelopes are solved as
+  // the two columns of one block PCG (products shared, coarse factors and solves
+  // concurrent with TBB), and must equal two interpolate() calls, whatever the strategy
+  // each pair member takes (Jacobi and two-level columns in one block).
   std::vector<std::size_t> sparse_minima; // about 12 of the minima
   for (std::size_t t = 0; t < P.minima.size(); t += std::max<std::size_t>(1, P.minima.size() / 12))
     sparse_minima.push_back(P.minima[t]);

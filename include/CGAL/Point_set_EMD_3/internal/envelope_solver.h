@@ -29,7 +29,6 @@
 #include <cmath>
 #include <cstddef>
 #include <memory>
-#include <mutex>
 #include <stdexcept>
 #include <vector>
 
@@ -67,47 +66,93 @@ inline Csr_view transposed_csr(const Eigen::SparseMatrix<double, Eigen::ColMajor
   return Csr_view{A.cols(), A.outerIndexPtr(), A.innerIndexPtr(), A.valuePtr()};
 }
 
-/// Y = M X  (+ diag ∘ V when `diag` is given; V = X if `V` is nullptr), rows i with
-/// mask[i] != 0 set to zero.  M: compressed row-major sparse; X, V, Y: row-major n x r
-/// blocks (Y must not alias X or V).
-/// With `parallel` and TBB, rows are split into blocks handled by different threads;
-/// every output row is summed by one thread in a fixed order, so the result is
-/// bitwise identical to the sequential one.
-inline void sparse_times_block(const Csr_view& M, const double* X, double* Y, Eigen::Index r,
-                               bool parallel, const double* diag = nullptr,
-                               const char* mask = nullptr, const double* V = nullptr)
+/// What a sparse product stores for entry k = i r + c of its n x r result, given the
+/// product value s (M X + diag ∘ V, 0 where masked): `Store` s itself, `Residual`
+/// B_k − s, `Add` U_k + s, `Jacobi_step` U_k + (ω w_k)(B_k − s).  They fuse the vector
+/// operations of the preconditioner into the products, which are memory-bound: one
+/// pass over the vectors less per operation.
+struct Store
 {
-  if(V == nullptr) V = X;
+  double operator()(Eigen::Index, double s) const { return s; }
+};
+struct Residual
+{
+  const double* B;
+  double operator()(Eigen::Index k, double s) const { return B[k] - s; }
+};
+struct Add
+{
+  const double* U;
+  double operator()(Eigen::Index k, double s) const { return U[k] + s; }
+};
+struct Jacobi_step
+{
+  const double* U;
+  const double* w;
+  double omega;
+  const double* B;
+  double operator()(Eigen::Index k, double s) const { return U[k] + (omega * w[k]) * (B[k] - s); }
+};
+
+// Rows [b, e) of sparse_times_block() for a block of r columns (R = r known at compile
+// time, the R sums then stay in registers; R = 0: any r).  Every column is summed in
+// the order of the one-column case.
+template <int R, class Epilogue>
+void sparse_rows(const Csr_view& M, const double* X, double* Y, Eigen::Index r, Eigen::Index b,
+                 Eigen::Index e, const double* diag, const char* mask, const double* V,
+                 bool per_column, const Epilogue& epilogue)
+{
+  constexpr int W = (R > 0) ? R : 4; // columns per pass
   const int* ptr = M.ptr;
   const int* idx = M.idx;
   const double* val = M.val;
-  const Eigen::Index n = M.rows;
-  auto rows = [=](Eigen::Index b, Eigen::Index e) {
-    if(r == 1) {
-      for(Eigen::Index i = b; i < e; ++i) {
-        if(mask != nullptr && mask[i]) { Y[i] = 0.; continue; }
-        double s = 0.;
-        for(int p = ptr[i]; p < ptr[i + 1]; ++p) s += val[p] * X[idx[p]];
-        if(diag != nullptr) s += diag[i] * V[i];
-        Y[i] = s;
-      }
-      return;
-    }
-    for(Eigen::Index i = b; i < e; ++i) {
-      double* y = Y + i * r;
-      if(mask != nullptr && mask[i]) { std::fill(y, y + r, 0.); continue; }
-      for(Eigen::Index c0 = 0; c0 < r; c0 += 4) {
-        const Eigen::Index nc = std::min<Eigen::Index>(4, r - c0);
-        double s[4] = {0., 0., 0., 0.};
+  if(R > 0) r = R;
+  for(Eigen::Index i = b; i < e; ++i) {
+    const bool row_masked = mask != nullptr && !per_column && mask[i];
+    for(Eigen::Index c0 = 0; c0 < r; c0 += W) {
+      const Eigen::Index nc = (R > 0) ? R : std::min<Eigen::Index>(W, r - c0);
+      double s[W];
+      for(int c = 0; c < W; ++c) s[c] = 0.;
+      if(!row_masked) {
         for(int p = ptr[i]; p < ptr[i + 1]; ++p) {
           const double v = val[p];
           const double* x = X + Eigen::Index(idx[p]) * r + c0;
           for(Eigen::Index c = 0; c < nc; ++c) s[c] += v * x[c];
         }
         if(diag != nullptr)
-          for(Eigen::Index c = 0; c < nc; ++c) s[c] += diag[i] * V[i * r + c0 + c];
-        for(Eigen::Index c = 0; c < nc; ++c) y[c0 + c] = s[c];
+          for(Eigen::Index c = 0; c < nc; ++c)
+            s[c] += diag[per_column ? i * r + c0 + c : i] * V[i * r + c0 + c];
+        if(mask != nullptr && per_column)
+          for(Eigen::Index c = 0; c < nc; ++c)
+            if(mask[i * r + c0 + c]) s[c] = 0.;
       }
+      for(Eigen::Index c = 0; c < nc; ++c) Y[i * r + c0 + c] = epilogue(i * r + c0 + c, s[c]);
+    }
+  }
+}
+
+/// Y = epilogue(M X (+ diag ∘ V when `diag` is given; V = X if `V` is nullptr)), rows i
+/// with mask[i] != 0 set to zero before the epilogue.  M: compressed row-major sparse;
+/// X, V, Y: row-major n x r blocks (Y must not alias X or V; it may be the U of `Add`).
+/// With `per_column`, `diag` and `mask` are row-major n x r arrays too: entry (i, c)
+/// has its own diagonal and mask (systems with different anchors, multiplied in one
+/// pass over M).  With `parallel` and TBB, rows are split into blocks handled by
+/// different threads; every output row is summed by one thread in a fixed order, so
+/// the result is bitwise identical to the sequential one.
+template <class Epilogue>
+void sparse_times_block_then(const Csr_view& M, const double* X, double* Y, Eigen::Index r,
+                             bool parallel, const double* diag, const char* mask,
+                             const double* V, bool per_column, const Epilogue& epilogue)
+{
+  if(V == nullptr) V = X;
+  if(r == 1) per_column = false; // the same layout
+  const Eigen::Index n = M.rows;
+  auto rows = [=, &M, &epilogue](Eigen::Index b, Eigen::Index e) {
+    switch(r) {
+    case 1: sparse_rows<1>(M, X, Y, r, b, e, diag, mask, V, false, epilogue); return;
+    case 2: sparse_rows<2>(M, X, Y, r, b, e, diag, mask, V, per_column, epilogue); return;
+    case 3: sparse_rows<3>(M, X, Y, r, b, e, diag, mask, V, per_column, epilogue); return;
+    default: sparse_rows<0>(M, X, Y, r, b, e, diag, mask, V, per_column, epilogue); return;
     }
   };
 #ifdef CGAL_LINKED_WITH_TBB
@@ -122,6 +167,15 @@ inline void sparse_times_block(const Csr_view& M, const double* X, double* Y, Ei
   rows(0, n);
 }
 
+/// Y = M X (+ diag ∘ V), masked: `sparse_times_block_then()` with `Store`.
+inline void sparse_times_block(const Csr_view& M, const double* X, double* Y, Eigen::Index r,
+                               bool parallel, const double* diag = nullptr,
+                               const char* mask = nullptr, const double* V = nullptr,
+                               bool per_column = false)
+{
+  sparse_times_block_then(M, X, Y, r, parallel, diag, mask, V, per_column, Store());
+}
+
 inline void sparse_times_block(const Sp_row_matrix& M, const double* X, double* Y, Eigen::Index r,
                                bool parallel, const double* diag = nullptr,
                                const char* mask = nullptr, const double* V = nullptr)
@@ -131,82 +185,199 @@ inline void sparse_times_block(const Sp_row_matrix& M, const double* X, double* 
 
 inline void sparse_times_block(const Csr_view& M, const Row_block& X, Row_block& Y,
                                bool parallel, const double* diag = nullptr,
-                               const char* mask = nullptr, const Row_block* V = nullptr)
+                               const char* mask = nullptr, const Row_block* V = nullptr,
+                               bool per_column = false)
 {
   Y.resize(M.rows, X.cols());
   sparse_times_block(M, X.data(), Y.data(), X.cols(), parallel, diag, mask,
-                     V != nullptr ? V->data() : nullptr);
+                     V != nullptr ? V->data() : nullptr, per_column);
 }
 
 inline void sparse_times_block(const Sp_row_matrix& M, const Row_block& X, Row_block& Y,
                                bool parallel, const double* diag = nullptr,
-                               const char* mask = nullptr, const Row_block* V = nullptr)
+                               const char* mask = nullptr, const Row_block* V = nullptr,
+                               bool per_column = false)
 {
-  sparse_times_block(csr(M), X, Y, parallel, diag, mask, V);
+  sparse_times_block(csr(M), X, Y, parallel, diag, mask, V, per_column);
+}
+
+/// Σ_i A(i, a) B(i, b), summed in row order whatever the number of columns, so that a
+/// column of an n x r block gives bitwise the same value as the same data in an n x 1
+/// block (Eigen's vectorised dot product would not).
+inline double column_dot(const Row_block& A, Eigen::Index a, const Row_block& B, Eigen::Index b)
+{
+  const Eigen::Index n = A.rows(), ra = A.cols(), rb = B.cols();
+  const double* x = A.data() + a;
+  const double* y = B.data() + b;
+  double s = 0.;
+  for(Eigen::Index i = 0; i < n; ++i) s += x[i * ra] * y[i * rb];
+  return s;
+}
+
+inline double column_norm(const Row_block& A, Eigen::Index c)
+{
+  return std::sqrt(column_dot(A, c, A, c));
+}
+
+/// What `block_conjugate_gradient()` did, over all columns (the `PCG_report` part: the
+/// largest iteration count and relative residual) and per column.
+struct Block_PCG_report : PCG_report
+{
+  std::vector<int> column_iterations;
+  std::vector<double> column_residuals; ///< ||b_c − A x_c|| / ||b_c|| (recursive residual)
+  std::vector<char> column_converged;
+};
+
+// The dot products of the columns of A and B that `active` selects (all when empty),
+// each as `column_dot()`.
+inline void column_dots(const Row_block& A, const Row_block& B, const std::vector<char>& active,
+                        std::vector<double>& dots)
+{
+  dots.assign(std::size_t(A.cols()), 0.);
+  for(Eigen::Index c = 0; c < A.cols(); ++c)
+    if(active.empty() || active[std::size_t(c)]) dots[std::size_t(c)] = column_dot(A, c, B, c);
+}
+
+// Column c of a CG step: x += α p, r −= α q; returns ||r||² (summed in row order).
+inline double cg_update_column(Row_block& X, Row_block& R, const Row_block& P, const Row_block& Q,
+                               Eigen::Index c, double alpha)
+{
+  const Eigen::Index n = X.rows(), r = X.cols();
+  double* x = X.data() + c;
+  double* res = R.data() + c;
+  const double* p = P.data() + c;
+  const double* q = Q.data() + c;
+  double rr = 0.;
+  for(Eigen::Index i = 0; i < n; ++i) {
+    const Eigen::Index k = i * r;
+    x[k] += alpha * p[k];
+    res[k] -= alpha * q[k];
+    rr += res[k] * res[k];
+  }
+  return rr;
+}
+
+// Column c of P = Z + β P.
+inline void cg_direction_column(Row_block& P, const Row_block& Z, Eigen::Index c, double beta)
+{
+  const Eigen::Index n = P.rows(), r = P.cols();
+  double* p = P.data() + c;
+  const double* z = Z.data() + c;
+  for(Eigen::Index i = 0; i < n; ++i) p[i * r] = z[i * r] + beta * p[i * r];
 }
 
 /// Conjugate gradient on the r columns of B at once (r independent PCG recurrences that
 /// share the operator and preconditioner applications).  `apply_A(const Row_block&,
-/// Row_block&)`, `apply_P(const Row_block&, Row_block&)`; both must be linear and map a
-/// zero column to a zero column.  Column c stops when ||b_c − A x_c|| <= tolerance ||b_c||.
-/// The report gives the largest iteration count and relative residual over the columns.
+/// Row_block&)`, `apply_P(const Row_block&, Row_block&)`; both must be linear, act on
+/// each column independently and map a zero column to a zero column.  Column c stops
+/// when ||b_c − A x_c|| <= tolerances[c] ||b_c||.  Every column follows exactly the
+/// arithmetic of a one-column call (reductions in row order, as `column_dot()`).
 template <class ApplyA, class ApplyP>
-PCG_report block_conjugate_gradient(ApplyA&& apply_A, ApplyP&& apply_P, const Row_block& B,
-                                    Row_block& X, double tolerance, int max_iterations)
+Block_PCG_report block_conjugate_gradient(ApplyA&& apply_A, ApplyP&& apply_P, const Row_block& B,
+                                          Row_block& X, const std::vector<double>& tolerances,
+                                          int max_iterations)
 {
-  PCG_report rep;
+  Block_PCG_report rep;
   const Eigen::Index n = B.rows(), r = B.cols();
+  const std::size_t nr = std::size_t(r);
+  CGAL_assertion(tolerances.size() == nr);
   if(X.rows() != n || X.cols() != r) X = Row_block::Zero(n, r);
-  std::vector<double> bn(static_cast<std::size_t>(r)), rn(bn), rz(bn);
-  std::vector<char> done(static_cast<std::size_t>(r), 0);
+  std::vector<double> bn(nr), rn(nr), rz(nr), alpha(nr), beta(nr), dots;
+  std::vector<char> done(nr, 0), active(nr, 0);
+  rep.column_iterations.assign(nr, 0);
   Row_block R(n, r), Z(n, r), P(n, r), Q(n, r);
   apply_A(X, Q);
   R = B - Q;
   int n_done = 0;
   for(Eigen::Index c = 0; c < r; ++c) {
-    bn[c] = B.col(c).norm();
-    rn[c] = R.col(c).norm();
+    bn[c] = column_norm(B, c);
+    rn[c] = column_norm(R, c);
     if(bn[c] == 0.) { X.col(c).setZero(); rn[c] = 0.; }
-    if(rn[c] <= tolerance * bn[c]) { done[c] = 1; ++n_done; R.col(c).setZero(); }
+    if(rn[c] <= tolerances[c] * bn[c]) { done[c] = 1; ++n_done; R.col(c).setZero(); }
   }
-  rep.converged = true;
+  auto set_active = [&] {
+    for(std::size_t c = 0; c < nr; ++c) active[c] = !done[c];
+  };
   if(n_done < r) {
     apply_P(R, Z);
     P = Z;
-    for(Eigen::Index c = 0; c < r; ++c) rz[c] = R.col(c).dot(Z.col(c));
+    set_active();
+    column_dots(R, Z, active, rz);
     for(int it = 0; it < max_iterations && n_done < r; ++it) {
       apply_A(P, Q);
-      for(Eigen::Index c = 0; c < r; ++c) {
-        if(done[c]) continue;
-        const double pq = P.col(c).dot(Q.col(c));
-        if(!(pq > 0.)) { // loss of positive definiteness: give up on this column
-          done[c] = 2; ++n_done; R.col(c).setZero(); P.col(c).setZero();
+      set_active();
+      column_dots(P, Q, active, dots);
+      for(std::size_t c = 0; c < nr; ++c) {
+        if(!active[c]) continue;
+        if(!(dots[c] > 0.)) { // loss of positive definiteness: give up on this column
+          done[c] = 2; ++n_done; active[c] = 0;
+          R.col(Eigen::Index(c)).setZero(); P.col(Eigen::Index(c)).setZero();
           continue;
         }
-        const double alpha = rz[c] / pq;
-        X.col(c) += alpha * P.col(c);
-        R.col(c) -= alpha * Q.col(c);
-        rn[c] = R.col(c).norm();
-        rep.iterations = it + 1;
-        if(rn[c] <= tolerance * bn[c]) {
-          done[c] = 1; ++n_done; R.col(c).setZero(); P.col(c).setZero();
+        alpha[c] = rz[c] / dots[c];
+      }
+      std::vector<double> rr(nr, 0.);
+      for(std::size_t c = 0; c < nr; ++c)
+        if(active[c]) rr[c] = cg_update_column(X, R, P, Q, Eigen::Index(c), alpha[c]);
+      for(std::size_t c = 0; c < nr; ++c) {
+        if(!active[c]) continue;
+        rn[c] = std::sqrt(rr[c]);
+        rep.column_iterations[c] = it + 1;
+        if(rn[c] <= tolerances[c] * bn[c]) {
+          done[c] = 1; ++n_done;
+          R.col(Eigen::Index(c)).setZero(); P.col(Eigen::Index(c)).setZero();
         }
       }
       if(n_done == r) break;
       apply_P(R, Z);
-      for(Eigen::Index c = 0; c < r; ++c) {
-        if(done[c]) continue;
-        const double rz_new = R.col(c).dot(Z.col(c));
-        P.col(c) = Z.col(c) + (rz_new / rz[c]) * P.col(c);
-        rz[c] = rz_new;
+      set_active();
+      column_dots(R, Z, active, dots);
+      for(std::size_t c = 0; c < nr; ++c) {
+        if(!active[c]) continue;
+        beta[c] = dots[c] / rz[c];
+        rz[c] = dots[c];
       }
+      for(std::size_t c = 0; c < nr; ++c)
+        if(active[c]) cg_direction_column(P, Z, Eigen::Index(c), beta[c]);
     }
   }
-  for(Eigen::Index c = 0; c < r; ++c) {
-    if(done[c] != 1) rep.converged = false;
-    if(bn[c] > 0.) rep.relative_residual = std::max(rep.relative_residual, rn[c] / bn[c]);
+  rep.converged = true;
+  rep.column_residuals.assign(nr, 0.);
+  rep.column_converged.assign(nr, 0);
+  for(std::size_t c = 0; c < nr; ++c) {
+    rep.column_converged[c] = (done[c] == 1);
+    rep.column_residuals[c] = (bn[c] > 0.) ? rn[c] / bn[c] : 0.;
+    rep.converged = rep.converged && rep.column_converged[c];
+    rep.relative_residual = std::max(rep.relative_residual, rep.column_residuals[c]);
+    rep.iterations = std::max(rep.iterations, rep.column_iterations[c]);
   }
   return rep;
+}
+
+/// The same tolerance for every column.
+template <class ApplyA, class ApplyP>
+Block_PCG_report block_conjugate_gradient(ApplyA&& apply_A, ApplyP&& apply_P, const Row_block& B,
+                                          Row_block& X, double tolerance, int max_iterations)
+{
+  return block_conjugate_gradient(apply_A, apply_P, B, X,
+                                  std::vector<double>(std::size_t(B.cols()), tolerance),
+                                  max_iterations);
+}
+
+/// Runs `a` and `b`, concurrently when `concurrent` and TBB is linked.
+template <class A, class B>
+void run_concurrently(bool concurrent, A&& a, B&& b)
+{
+#ifdef CGAL_LINKED_WITH_TBB
+  if(concurrent) {
+    tbb::parallel_invoke(a, b);
+    return;
+  }
+#else
+  (void)concurrent;
+#endif
+  a();
+  b();
 }
 
 /// Settings of the two-level preconditioner (see `Envelope_strategy::PCG_two_level`).
@@ -409,6 +580,29 @@ public:
     out.noalias() += (om * inv_diag).asDiagonal() * w.w2;
   }
 
+  /// `apply()` for one or two systems at once, one per column of R (n x r, r <= 2): the
+  /// upper and lower envelopes of a sifting step.  `inv_diag` (n x r) and `mask` (n x r,
+  /// row-major) are per column; column c is corrected with the coarse factor of
+  /// workspace c when `coarse[c]` (`set_anchors(..., c)` made it).  A column gets
+  /// bitwise the same value as alone; the fine and prolongation products read their
+  /// matrices once for both columns.
+  template <class ApplyAThen>
+  void apply_block(const Row_block& R, Row_block& out, ApplyAThen&& apply_A_then,
+                   const Row_block& inv_diag, const char* mask, const bool coarse[2])
+  {
+    Workspace& w = m_work[0];
+    const double om = m_settings.jacobi_damping;
+    out.noalias() = (om * inv_diag).cwiseProduct(R);
+    if(!m_settings.multiplicative) {
+      coarse_correct_pair(R, out, mask, coarse);
+      return;
+    }
+    apply_A_then(out, w.w2, Residual{R.data()});                          // R − A out
+    coarse_correct_pair(w.w2, out, mask, coarse);
+    apply_A_then(out, w.w2, Jacobi_step{out.data(), inv_diag.data(), om, R.data()}); // post-smoothing
+    out.swap(w.w2);
+  }
+
   Eigen::Index coarse_size() const { return m_P.cols(); }
   const SpMat& prolongation() const { return m_P; }
   bool built() const { return m_built; }
@@ -453,6 +647,45 @@ private:
     w.trace_c += std::chrono::duration<double>(t2 - t1).count();
 #endif
   }
+  // coarse_correct() for the columns of W (at most two), column c with the factor of
+  // workspace c (skipped when !coarse[c]); two coarse solves run concurrently.
+  void coarse_correct_pair(const Row_block& W, Row_block& out, const char* mask, const bool coarse[2])
+  {
+    const bool par = m_settings.parallel;
+    Workspace& w = m_work[0];
+#ifdef CGAL_POINT_SET_EMD_3_TRACE_SOLVES
+    auto t0 = std::chrono::steady_clock::now();
+#endif
+    sparse_times_block(m_Pt, W, w.wc, par);
+#ifdef CGAL_POINT_SET_EMD_3_TRACE_SOLVES
+    auto t1 = std::chrono::steady_clock::now();
+#endif
+    const Eigen::Index r = W.cols();
+    CGAL_assertion(r <= 2);
+    auto solve = [&](int c) {
+      Workspace& wk = m_work[c];
+      if(c >= r || !coarse[c]) return;
+      wk.bc = w.wc.col(c);
+      wk.coarse.solve(wk.bc, wk.xc);
+    };
+    run_concurrently(par && r == 2 && coarse[0] && coarse[1], [&] { solve(0); }, [&] { solve(1); });
+#ifdef CGAL_POINT_SET_EMD_3_TRACE_SOLVES
+    auto t2 = std::chrono::steady_clock::now();
+#endif
+    for(int c = 0; c < int(r); ++c) {
+      if(coarse[c]) w.wc.col(c) = m_work[c].xc.col(0);
+      else w.wc.col(c).setZero();
+    }
+    // out += mask(P xc), in place
+    sparse_times_block_then(csr(m_Pr), w.wc.data(), out.data(), r, par, nullptr, mask, nullptr, true,
+                            Add{out.data()});
+#ifdef CGAL_POINT_SET_EMD_3_TRACE_SOLVES
+    auto t3 = std::chrono::steady_clock::now();
+    w.trace_p += std::chrono::duration<double>(t1 - t0 + t3 - t2).count();
+    w.trace_c += std::chrono::duration<double>(t2 - t1).count();
+#endif
+  }
+
 #ifdef CGAL_POINT_SET_EMD_3_TRACE_SOLVES
 public:
   // seconds in the prolongation products, coarse solves
@@ -805,15 +1038,18 @@ public:
     const std::vector<std::size_t> a = anchors_to_internal(anchors);
     const Eigen::VectorXd guess = guess_to_internal(initial_guess);
     const Eigen::VectorXd g = interpolate_in_internal_order(
-      a, m_order.rows_to_internal(f), m, guess.size() ? &guess : nullptr, 0, m_report);
+      a, m_order.rows_to_internal(f), m, guess.size() ? &guess : nullptr, m_report);
     return m_order.rows_to_external(g);
   }
 
   /// The upper and lower envelopes of one sifting step: `interpolate(maxima, f, m,
-  /// upper_guess)` and `interpolate(minima, f, m, lower_guess)`, computed concurrently
-  /// when the options ask for parallel products and TBB is linked (each solve then has
-  /// its own coarse factor and work vectors); the results are the same either way.
-  /// `last_report()` and `last_second_report()` describe the two solves.
+  /// upper_guess)` and `interpolate(minima, f, m, lower_guess)`, with the same results.
+  /// The iterative strategies solve the two systems as the two columns of one block
+  /// PCG: every product with L, Lᵀ and the prolongation reads the matrix once for both
+  /// (the products are memory-bound: at 70k points a pass for two columns costs 0.35 ms
+  /// on two threads, two concurrent passes for one column 0.62 ms), the two coarse
+  /// factorisations and coarse solves run concurrently.  `last_report()` and
+  /// `last_second_report()` describe the two solves.
   std::pair<Eigen::VectorXd, Eigen::VectorXd>
   interpolate_pair(const std::vector<std::size_t>& maxima, const std::vector<std::size_t>& minima,
                    const Eigen::VectorXd& f, double m,
@@ -826,31 +1062,21 @@ public:
     const std::vector<std::size_t> a = anchors_to_internal(maxima), b = anchors_to_internal(minima);
     const Eigen::VectorXd fi = m_order.rows_to_internal(f);
     const Eigen::VectorXd ga = guess_to_internal(upper_guess), gb = guess_to_internal(lower_guess);
-    // the shared state is set up before the two solves start (solve_pcg() decides on
-    // the same distinct-anchor counts)
-    const bool two_level = m_options.strategy == Envelope_strategy::PCG_two_level &&
-                           (!densely_anchored(distinct_anchors(a)) || !densely_anchored(distinct_anchors(b)));
-    if(two_level)
-      build_two_level();
+    const bool block = (m_options.strategy == Envelope_strategy::PCG_two_level ||
+                        m_options.strategy == Envelope_strategy::PCG_jacobi) &&
+                       !a.empty() && !b.empty();
     Eigen::VectorXd upper, lower;
-    auto solve_upper = [&] {
-      upper = interpolate_in_internal_order(a, fi, m, ga.size() == n ? &ga : nullptr, 0, m_report);
-    };
-    auto solve_lower = [&] {
-      lower = interpolate_in_internal_order(b, fi, m, gb.size() == n ? &gb : nullptr, 1, m_second_report);
-    };
-    bool concurrent = m_options.parallel && m_options.strategy != Envelope_strategy::Direct &&
-                      m_options.strategy != Envelope_strategy::PCG_shifted_cholesky;
-    if(concurrent && two_level)
-      concurrent = m_two_level.prepare_workspace(1);
-#ifdef CGAL_LINKED_WITH_TBB
-    if(concurrent)
-      tbb::parallel_invoke(solve_upper, solve_lower);
-    else
-#endif
-    {
-      solve_upper();
-      solve_lower();
+    if(!block) {
+      upper = interpolate_in_internal_order(a, fi, m, ga.size() ? &ga : nullptr, m_report);
+      lower = interpolate_in_internal_order(b, fi, m, gb.size() ? &gb : nullptr, m_second_report);
+    } else {
+      m_report = Envelope_solve_report();
+      m_second_report = Envelope_solve_report();
+      const Envelope_system sa = make_system(a, fi, m), sb = make_system(b, fi, m);
+      std::vector<Eigen::VectorXd> g = solve_pcg({&sa, &sb}, {ga.size() ? &ga : nullptr, gb.size() ? &gb : nullptr},
+                                                 {&m_report, &m_second_report});
+      upper = finish_solve(sa, std::move(g[0]), a, fi, m_report);
+      lower = finish_solve(sb, std::move(g[1]), b, fi, m_second_report);
     }
     return {m_order.rows_to_external(upper), m_order.rows_to_external(lower)};
   }
@@ -877,11 +1103,64 @@ private:
     return m_order.rows_to_internal(*guess);
   }
 
-  // `slot`: the workspace of the two-level preconditioner (0 or 1; concurrent calls
-  // use different ones); `report` receives what the call did.
+  // The system of one envelope on the free set F (internal order): anchor mask, f̂ = f
+  // on Λ and 0 elsewhere, the diagonal m²D of Eq. 18 and the right-hand side b.
+  struct Envelope_system
+  {
+    std::vector<char> is_anchor;
+    Eigen::VectorXd fhat, D, b;
+    double mean_anchor = 0.;
+  };
+
+  Envelope_system make_system(const std::vector<std::size_t>& anchors, const Eigen::VectorXd& f,
+                              double m) const
+  {
+    const Eigen::Index n = m_L.rows();
+    Envelope_system sys;
+    sys.is_anchor.assign(static_cast<std::size_t>(n), 0);
+    sys.fhat = Eigen::VectorXd::Zero(n);
+    for(std::size_t a : anchors) {
+      if(a >= static_cast<std::size_t>(n))
+        throw std::out_of_range("Envelope_solver::interpolate: anchor index");
+      sys.is_anchor[a] = 1;
+      sys.fhat[Eigen::Index(a)] = f[Eigen::Index(a)];
+    }
+    std::size_t n_anchors = 0;
+    for(Eigen::Index i = 0; i < n; ++i)
+      if(sys.is_anchor[std::size_t(i)]) { sys.mean_anchor += sys.fhat[i]; ++n_anchors; }
+    sys.mean_anchor /= double(std::max<std::size_t>(1, n_anchors));
+
+    // weighted term of Eq. 18 (m > 0): diagonal D and vector c on the free set
+    sys.D = Eigen::VectorXd::Zero(n);
+    Eigen::VectorXd c = Eigen::VectorXd::Zero(n);
+    const double m2 = m * m;
+    if(m2 > 0. && m_k > 0) {
+      for(Eigen::Index i = 0; i < n; ++i) {
+        if(!sys.is_anchor[std::size_t(i)]) continue;
+        const std::size_t* nb = m_neighbors.data() + std::size_t(i) * m_k;
+        for(std::size_t t = 0; t < m_k; ++t) {
+          const std::size_t j = nb[t];
+          if(j >= std::size_t(n) || sys.is_anchor[j]) continue;
+          sys.D[Eigen::Index(j)] += m2;
+          c[Eigen::Index(j)] += m2 * f[i];
+        }
+      }
+    }
+
+    // right-hand side on F: −(LᵀL f̂)_F + m² c
+    Eigen::VectorXd tmp(n);
+    sys.b.resize(n);
+    sparse_times_block(m_Lr, sys.fhat.data(), tmp.data(), 1, m_options.parallel);
+    sparse_times_block(transposed_csr(m_L), tmp.data(), sys.b.data(), 1, m_options.parallel);
+    sys.b = c - sys.b;
+    mask(sys.b, sys.is_anchor);
+    return sys;
+  }
+
+  // `report` receives what the call did.
   Eigen::VectorXd interpolate_in_internal_order(const std::vector<std::size_t>& anchors,
                                                 const Eigen::VectorXd& f, double m,
-                                                const Eigen::VectorXd* initial_guess, int slot,
+                                                const Eigen::VectorXd* initial_guess,
                                                 Envelope_solve_report& report)
   {
     const Eigen::Index n = m_L.rows();
@@ -893,62 +1172,32 @@ private:
       report.success = true;
       return Eigen::VectorXd::Zero(n);
     }
-
-    // anchor mask and f̂ = f on Λ, 0 elsewhere
-    std::vector<char> is_anchor(static_cast<std::size_t>(n), 0);
-    Eigen::VectorXd fhat = Eigen::VectorXd::Zero(n);
-    double mean_anchor = 0.;
-    for(std::size_t a : anchors) {
-      if(a >= static_cast<std::size_t>(n))
-        throw std::out_of_range("Envelope_solver::interpolate: anchor index");
-      is_anchor[a] = 1;
-      fhat[Eigen::Index(a)] = f[Eigen::Index(a)];
-    }
-    std::size_t n_anchors = 0;
-    for(Eigen::Index i = 0; i < n; ++i)
-      if(is_anchor[std::size_t(i)]) { mean_anchor += fhat[i]; ++n_anchors; }
-    mean_anchor /= double(n_anchors);
-
-    // weighted term of Eq. 18 (m > 0): diagonal D and vector c on the free set
-    Eigen::VectorXd D = Eigen::VectorXd::Zero(n), c = Eigen::VectorXd::Zero(n);
-    const double m2 = m * m;
-    if(m2 > 0. && m_k > 0) {
-      for(Eigen::Index i = 0; i < n; ++i) {
-        if(!is_anchor[std::size_t(i)]) continue;
-        const std::size_t* nb = m_neighbors.data() + std::size_t(i) * m_k;
-        for(std::size_t t = 0; t < m_k; ++t) {
-          const std::size_t j = nb[t];
-          if(j >= std::size_t(n) || is_anchor[j]) continue;
-          D[Eigen::Index(j)] += m2;
-          c[Eigen::Index(j)] += m2 * f[i];
-        }
-      }
-    }
-
-    // right-hand side on F: −(LᵀL f̂)_F + m² c
-    Eigen::VectorXd b(n), tmp(n);
-    sparse_times_block(m_Lr, fhat.data(), tmp.data(), 1, m_options.parallel);
-    sparse_times_block(transposed_csr(m_L), tmp.data(), b.data(), 1, m_options.parallel);
-    b = c - b;
-    mask(b, is_anchor);
-
+    const Envelope_system sys = make_system(anchors, f, m);
     Eigen::VectorXd g;
     if(m_options.strategy == Envelope_strategy::Direct)
-      g = solve_direct(is_anchor, fhat, D, b, report);
-    else {
-      g = solve_pcg(is_anchor, fhat, mean_anchor, D, b, initial_guess, slot, report);
-      if(!report.success && m_options.direct_fallback) {
-        std::lock_guard<std::mutex> lock(*m_direct_mutex); // one direct solve at a time
-        if(!m_direct_ready) {
-          if(m_Aupper.size() == 0)
-            m_Aupper = normal_matrix_upper();
-          setup_direct();
-        }
-        const int its = report.iterations;
-        g = solve_direct(is_anchor, fhat, D, b, report);
-        report.iterations = its;
-        report.strategy = Envelope_strategy::Direct;
+      g = solve_direct(sys.is_anchor, sys.fhat, sys.D, sys.b, report);
+    else
+      g = std::move(solve_pcg({&sys}, {initial_guess}, {&report})[0]);
+    return finish_solve(sys, std::move(g), anchors, f, report);
+  }
+
+  // The Direct fallback of a PCG solve that failed (when the options allow it), then
+  // the exact anchor values.
+  Eigen::VectorXd finish_solve(const Envelope_system& sys, Eigen::VectorXd g,
+                               const std::vector<std::size_t>& anchors, const Eigen::VectorXd& f,
+                               Envelope_solve_report& report)
+  {
+    if(!report.success && m_options.direct_fallback &&
+       m_options.strategy != Envelope_strategy::Direct) {
+      if(!m_direct_ready) {
+        if(m_Aupper.size() == 0)
+          m_Aupper = normal_matrix_upper();
+        setup_direct();
       }
+      const int its = report.iterations;
+      g = solve_direct(sys.is_anchor, sys.fhat, sys.D, sys.b, report);
+      report.iterations = its;
+      report.strategy = Envelope_strategy::Direct;
     }
     for(std::size_t a : anchors) g[Eigen::Index(a)] = f[Eigen::Index(a)];
     return g;
@@ -1041,84 +1290,129 @@ private:
     return X.col(0);
   }
 
-  Eigen::VectorXd solve_pcg(const std::vector<char>& is_anchor, const Eigen::VectorXd& fhat,
-                            double mean_anchor, const Eigen::VectorXd& D,
-                            const Eigen::VectorXd& b, const Eigen::VectorXd* initial_guess,
-                            int slot, Envelope_solve_report& report)
+  // PCG on one or two systems, as the columns of one block solve (column c uses
+  // workspace c of the two-level preconditioner).  A column follows bitwise the
+  // arithmetic it has alone.  On failure the reports say so and the column is f̂.
+  std::vector<Eigen::VectorXd> solve_pcg(const std::vector<const Envelope_system*>& sys,
+                                         const std::vector<const Eigen::VectorXd*>& guesses,
+                                         const std::vector<Envelope_solve_report*>& reports)
   {
-    const Eigen::Index n = m_L.rows();
+    const Eigen::Index n = m_L.rows(), r = Eigen::Index(sys.size());
+    CGAL_assertion(r >= 1 && r <= 2 && guesses.size() == sys.size() && reports.size() == sys.size());
     const bool par = m_options.parallel;
-    const char* msk = is_anchor.data();
-    Row_block tmp(n, 1);
-    // operator of the reduced system, on vectors that vanish on Λ
-    auto apply_A = [&](const Row_block& v, Row_block& out) {
-      tmp.resize(v.rows(), v.cols());
-      sparse_times_block(m_Lr, v, tmp, par);
-      sparse_times_block(transposed_csr(m_L), tmp, out, par, D.data(), msk, &v);
-    };
-    Eigen::VectorXd inv_diag;
-    const bool jacobi = m_options.strategy == Envelope_strategy::PCG_jacobi ||
-                        (m_options.strategy == Envelope_strategy::PCG_two_level &&
-                         densely_anchored(is_anchor));
-    const bool two_level = m_options.strategy == Envelope_strategy::PCG_two_level && !jacobi;
-    report.strategy = jacobi ? Envelope_strategy::PCG_jacobi : m_options.strategy;
-    if(jacobi || two_level) {
-      inv_diag = (m_diagA + D).cwiseInverse();
-      mask(inv_diag, is_anchor);
+    const Envelope_strategy strategy = m_options.strategy;
+    std::vector<Eigen::VectorXd> fail;
+    for(const Envelope_system* s : sys) fail.push_back(s->fhat);
+
+    // per column: strategy, diagonal m²D, anchor mask, inverse diagonal
+    bool jacobi[2] = {false, false}, coarse[2] = {false, false};
+    Row_block D(n, r), inv_diag(n, r);
+    std::vector<char> msk(static_cast<std::size_t>(n * r));
+    for(Eigen::Index c = 0; c < r; ++c) {
+      const Envelope_system& s = *sys[std::size_t(c)];
+      jacobi[c] = strategy == Envelope_strategy::PCG_jacobi ||
+                  (strategy == Envelope_strategy::PCG_two_level && densely_anchored(s.is_anchor));
+      coarse[c] = strategy == Envelope_strategy::PCG_two_level && !jacobi[c];
+      reports[std::size_t(c)]->strategy = jacobi[c] ? Envelope_strategy::PCG_jacobi : strategy;
+      D.col(c) = s.D;
+      for(Eigen::Index i = 0; i < n; ++i) msk[std::size_t(i * r + c)] = s.is_anchor[std::size_t(i)];
+      Eigen::VectorXd inv = (m_diagA + s.D).cwiseInverse();
+      mask(inv, s.is_anchor);
+      inv_diag.col(c) = inv;
     }
-    const auto t_setup = std::chrono::steady_clock::now();
-    if(two_level)
-      build_two_level(); // a no-op after the first call; interpolate_pair() calls it first
-    if(two_level && !m_two_level.set_anchors(m_L, is_anchor, D, slot)) {
-      report.success = false;
-      return fhat;
-    }
-    const auto t_iter = std::chrono::steady_clock::now();
-    report.setup_seconds = std::chrono::duration<double>(t_iter - t_setup).count();
-    Eigen::MatrixXd Zc;
-    auto apply_P = [&](const Row_block& r, Row_block& out) {
-      if(jacobi) {
-        out.noalias() = inv_diag.asDiagonal() * r;
-        return;
-      }
-      if(two_level) {
-        m_two_level.apply(r, out, apply_A, inv_diag, msk, slot);
-        return;
-      }
-      m_cholesky.solve(Eigen::MatrixXd(r), Zc); // r vanishes on Λ already
-      out = Zc;
-      for(Eigen::Index i = 0; i < n; ++i)
-        if(is_anchor[std::size_t(i)]) out.row(i).setZero();
-    };
-    if(m_options.strategy == Envelope_strategy::PCG_shifted_cholesky && !m_prec_ok) {
-      report.success = false;
-      return fhat;
+    if(strategy == Envelope_strategy::PCG_shifted_cholesky && !m_prec_ok) {
+      for(Envelope_solve_report* rep : reports) rep->success = false;
+      return fail;
     }
 
-    // unknown: x = g − g0 restricted to F, g0 = initial guess on F, f on Λ
-    Eigen::VectorXd g0(n);
-    if(initial_guess != nullptr && initial_guess->size() == n)
-      g0 = *initial_guess;
-    else
-      g0.setConstant(mean_anchor);
-    mask(g0, is_anchor);
-    Row_block G0 = g0, r0;
+    // set-up: the coarse space (once), then each column's coarse factor, concurrently
+    bool ok[2] = {true, true};
+    if(coarse[0] || coarse[1])
+      build_two_level(); // a no-op after the first call
+    if(r == 2 && coarse[1])
+      ok[1] = m_two_level.prepare_workspace(1); // before the concurrent set-up: reads slot 0
+    auto set_up = [&](int c) {
+      const auto t0 = std::chrono::steady_clock::now();
+      if(c < r && coarse[c] && ok[c])
+        ok[c] = m_two_level.set_anchors(m_L, sys[std::size_t(c)]->is_anchor, sys[std::size_t(c)]->D, c);
+      if(c < r)
+        reports[std::size_t(c)]->setup_seconds =
+          std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    };
+    run_concurrently(par && r == 2 && coarse[0] && coarse[1], [&] { set_up(0); }, [&] { set_up(1); });
+    if(!ok[0] || !ok[1]) {
+      for(Envelope_solve_report* rep : reports) rep->success = false;
+      return fail;
+    }
+
+    // operator of the reduced systems, on blocks whose column c vanishes on Λ_c
+    Row_block tmp(n, r);
+    auto apply_A_then = [&](const Row_block& v, Row_block& out, const auto& epilogue) {
+      tmp.resize(v.rows(), v.cols());
+      sparse_times_block(m_Lr, v, tmp, par);
+      out.resize(v.rows(), v.cols());
+      sparse_times_block_then(transposed_csr(m_L), tmp.data(), out.data(), v.cols(), par, D.data(),
+                              msk.data(), v.data(), true, epilogue);
+    };
+    auto apply_A = [&](const Row_block& v, Row_block& out) { apply_A_then(v, out, Store()); };
+    Eigen::MatrixXd Zc;
+    auto apply_P = [&](const Row_block& R, Row_block& out) {
+      if(coarse[0] || coarse[1])
+        m_two_level.apply_block(R, out, apply_A_then, inv_diag, msk.data(), coarse);
+      else if(strategy == Envelope_strategy::PCG_shifted_cholesky) {
+        m_cholesky.solve(Eigen::MatrixXd(R), Zc); // R vanishes on Λ already
+        out = Zc;
+        for(Eigen::Index i = 0; i < n; ++i)
+          for(Eigen::Index c = 0; c < r; ++c)
+            if(msk[std::size_t(i * r + c)]) out(i, c) = 0.;
+        return;
+      } else {
+        out.noalias() = inv_diag.cwiseProduct(R);
+        return;
+      }
+      for(Eigen::Index c = 0; c < r; ++c)
+        if(jacobi[c]) out.col(c) = inv_diag.col(c).cwiseProduct(R.col(c));
+    };
+
+    // unknowns: x_c = g_c − g0_c on F, g0 = the initial guess, or the mean anchor value
+    const auto t_iter = std::chrono::steady_clock::now();
+    Row_block G0(n, r), B(n, r);
+    for(Eigen::Index c = 0; c < r; ++c) {
+      const Envelope_system& s = *sys[std::size_t(c)];
+      const Eigen::VectorXd* guess = guesses[std::size_t(c)];
+      Eigen::VectorXd g0 = (guess != nullptr && guess->size() == n)
+                             ? *guess : Eigen::VectorXd::Constant(n, s.mean_anchor);
+      mask(g0, s.is_anchor);
+      G0.col(c) = g0;
+      B.col(c) = s.b;
+    }
+    Row_block r0;
     apply_A(G0, r0);
-    const Row_block rhs = Row_block(b) - r0;
-    Row_block x = Row_block::Zero(n, 1);
+    const Row_block rhs = B - r0;
     // relative tolerance with respect to the full right-hand side b, not rhs
-    const double bn = b.norm(), rn = rhs.norm();
-    const double tol = (rn > 0.) ? m_options.tolerance * bn / rn : m_options.tolerance;
-    PCG_report rep = block_conjugate_gradient(apply_A, apply_P, rhs, x, tol,
-                                              m_options.max_iterations);
-    report.iterations = rep.iterations;
-    report.relative_residual = (bn > 0.) ? rep.relative_residual * rn / bn : 0.;
-    report.success = rep.converged;
-    report.iteration_seconds =
-      std::chrono::duration<double>(std::chrono::steady_clock::now() - t_iter).count();
-    Eigen::VectorXd g = g0 + Eigen::VectorXd(x.col(0));
-    for(Eigen::Index i = 0; i < n; ++i)
-      if(is_anchor[std::size_t(i)]) g[i] = fhat[i];
+    std::vector<double> bn(static_cast<std::size_t>(r), 0.), rn(bn), tol(bn);
+    for(Eigen::Index c = 0; c < r; ++c) {
+      const std::size_t cc = std::size_t(c);
+      bn[cc] = column_norm(B, c);
+      rn[cc] = column_norm(rhs, c);
+      tol[cc] = (rn[cc] > 0.) ? m_options.tolerance * bn[cc] / rn[cc] : m_options.tolerance;
+    }
+    Row_block x = Row_block::Zero(n, r);
+    const Block_PCG_report rep = block_conjugate_gradient(apply_A, apply_P, rhs, x, tol,
+                                                          m_options.max_iterations);
+    const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_iter).count();
+    std::vector<Eigen::VectorXd> g(static_cast<std::size_t>(r));
+    for(Eigen::Index c = 0; c < r; ++c) {
+      const std::size_t cc = std::size_t(c);
+      Envelope_solve_report& report = *reports[cc];
+      report.iterations = rep.column_iterations[cc];
+      report.relative_residual = (bn[cc] > 0.) ? rep.column_residuals[cc] * rn[cc] / bn[cc] : 0.;
+      report.success = rep.column_converged[cc] != 0;
+      report.iteration_seconds = seconds;
+      g[cc] = Eigen::VectorXd(G0.col(c)) + Eigen::VectorXd(x.col(c));
+      for(Eigen::Index i = 0; i < n; ++i)
+        if(sys[cc]->is_anchor[std::size_t(i)]) g[cc][i] = sys[cc]->fhat[i];
+    }
     return g;
   }
 
@@ -1172,7 +1466,6 @@ private:
   bool m_direct_ready = false;
   Envelope_solve_report m_report, m_second_report;
   bool m_two_level_tried = false;
-  std::unique_ptr<std::mutex> m_direct_mutex{new std::mutex()};
 };
 
 /// How `Reconstruction_solver` solves its system.
