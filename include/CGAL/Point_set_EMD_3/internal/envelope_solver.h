@@ -492,6 +492,9 @@ public:
                    int slot = 0)
   {
     if(!prepare_workspace(slot)) return false;
+#ifdef CGAL_POINT_SET_EMD_3_TRACE_SOLVES
+    const auto ts0 = std::chrono::steady_clock::now();
+#endif
     std::vector<double> vals = m_base;
     const Eigen::Index n = m_n, nc = m_P.cols();
     std::vector<int> anchors;
@@ -539,13 +542,25 @@ public:
       const Sp_row_matrix W = PdT * Pd;
       ok = ok && scatter_rows(W, 1., vals, false);
     }
+#ifdef CGAL_POINT_SET_EMD_3_TRACE_SOLVES
+    const auto ts1 = std::chrono::steady_clock::now();
+#endif
     if(!ok) return false; // cannot happen: the pattern contains every product's pattern
     // coarse unknowns whose aggregate lies entirely in Λ: decoupled, unit-scaled diagonal
     std::vector<char> empty(std::size_t(nc), 1);
     for(Eigen::Index j = 0; j < nc; ++j)
       for(SpMat::InnerIterator it(m_P, j); it; ++it)
         if(!is_anchor[std::size_t(it.row())] && it.value() != 0.) { empty[std::size_t(j)] = 0; break; }
+#ifdef CGAL_POINT_SET_EMD_3_TRACE_SOLVES
+    const auto ts2 = std::chrono::steady_clock::now();
+    const bool done = finish(vals, &empty, m_work[slot]);
+    std::fprintf(stderr, "set_anchors(slot %d, %ld anchors): corrections %.3f s, empty scan %.3f s, finish %.3f s\n", slot, long(na),
+                 std::chrono::duration<double>(ts1 - ts0).count(), std::chrono::duration<double>(ts2 - ts1).count(),
+                 std::chrono::duration<double>(std::chrono::steady_clock::now() - ts2).count());
+    return done;
+#else
     return finish(vals, &empty, m_work[slot]);
+#endif
   }
 
   /// Coarse matrix Pᵀ(LᵀL + s I)P (no anchors); numeric factorisation.
