@@ -221,14 +221,19 @@ static void test_solvers_with_coordinates()
   for (double m : {0.0, 0.1 * mean_diag})
     for (const auto& pair : pairs) {
       const auto both = paired.interpolate_pair(*pair[0], *pair[1], f, m);
+      const int its_upper = paired.last_report().iterations, its_lower = paired.last_second_report().iterations;
       const Eigen::VectorXd upper = sequential.interpolate(*pair[0], f, m);
+      const int its_upper_alone = sequential.last_report().iterations;
       const Eigen::VectorXd lower = sequential.interpolate(*pair[1], f, m);
+      const int its_lower_alone = sequential.last_report().iterations;
       const double diff = std::max((both.first - upper).norm() / upper.norm(),
                                    (both.second - lower).norm() / lower.norm());
       const std::string what = std::string(m == 0 ? "Eq. 9" : "Eq. 18-19") + ", " +
                                std::to_string(pair[0]->size()) + " and " + std::to_string(pair[1]->size()) +
-                               " anchors: interpolate_pair() == two interpolate() calls (rel.)";
-      check(diff < 1e-12, what, diff);
+                               " anchors: interpolate_pair() == two interpolate() calls, bitwise (rel. difference)";
+      check(diff == 0., what, diff);
+      check(its_upper == its_upper_alone && its_lower == its_lower_alone,
+            "  and the same PCG iterations (upper, lower)", double(its_upper) + 1e-3 * its_lower);
     }
 
   const double tau = 0.1 * mean_diag;

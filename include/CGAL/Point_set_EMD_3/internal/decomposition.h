@@ -232,7 +232,7 @@ bool decompose_signal(const Neighborhood& nb, const std::vector<Vec3>& points,
         stop = (it == 0); // too few extrema: no further IMF can be extracted
         break;
       }
-      // Eq. 9 / 18-19: both envelopes, concurrently with Parallel_tag
+      // Eq. 9 / 18-19: both envelopes, as the two columns of one block solve
 #ifdef CGAL_POINT_SET_EMD_3_TRACE_SOLVES
       const auto trace_pair = std::chrono::steady_clock::now();
 #endif

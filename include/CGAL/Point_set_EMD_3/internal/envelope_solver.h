@@ -201,17 +201,20 @@ inline void sparse_times_block(const Sp_row_matrix& M, const Row_block& X, Row_b
   sparse_times_block(csr(M), X, Y, parallel, diag, mask, V, per_column);
 }
 
-/// Σ_i A(i, a) B(i, b), summed in row order whatever the number of columns, so that a
-/// column of an n x r block gives bitwise the same value as the same data in an n x 1
-/// block (Eigen's vectorised dot product would not).
+/// Σ_i A(i, a) B(i, b) in four partial sums (rows i mod 4), whatever the number of
+/// columns, so that a column of an n x r block gives bitwise the same value as the same
+/// data in an n x 1 block (Eigen's vectorised dot product depends on the layout).
 inline double column_dot(const Row_block& A, Eigen::Index a, const Row_block& B, Eigen::Index b)
 {
   const Eigen::Index n = A.rows(), ra = A.cols(), rb = B.cols();
   const double* x = A.data() + a;
   const double* y = B.data() + b;
-  double s = 0.;
-  for(Eigen::Index i = 0; i < n; ++i) s += x[i * ra] * y[i * rb];
-  return s;
+  double s[4] = {0., 0., 0., 0.};
+  Eigen::Index i = 0;
+  for(; i + 4 <= n; i += 4)
+    for(int t = 0; t < 4; ++t) s[t] += x[(i + t) * ra] * y[(i + t) * rb];
+  for(; i < n; ++i) s[i % 4] += x[i * ra] * y[i * rb];
+  return (s[0] + s[1]) + (s[2] + s[3]);
 }
 
 inline double column_norm(const Row_block& A, Eigen::Index c)
@@ -238,7 +241,7 @@ inline void column_dots(const Row_block& A, const Row_block& B, const std::vecto
     if(active.empty() || active[std::size_t(c)]) dots[std::size_t(c)] = column_dot(A, c, B, c);
 }
 
-// Column c of a CG step: x += α p, r −= α q; returns ||r||² (summed in row order).
+// Column c of a CG step: x += α p, r −= α q; returns ||r||² (summed as `column_dot()`).
 inline double cg_update_column(Row_block& X, Row_block& R, const Row_block& P, const Row_block& Q,
                                Eigen::Index c, double alpha)
 {
@@ -247,14 +250,11 @@ inline double cg_update_column(Row_block& X, Row_block& R, const Row_block& P, c
   double* res = R.data() + c;
   const double* p = P.data() + c;
   const double* q = Q.data() + c;
-  double rr = 0.;
   for(Eigen::Index i = 0; i < n; ++i) {
-    const Eigen::Index k = i * r;
-    x[k] += alpha * p[k];
-    res[k] -= alpha * q[k];
-    rr += res[k] * res[k];
+    x[i * r] += alpha * p[i * r];
+    res[i * r] -= alpha * q[i * r];
   }
-  return rr;
+  return column_dot(R, c, R, c);
 }
 
 // Column c of P = Z + β P.
@@ -268,8 +268,10 @@ inline void cg_direction_column(Row_block& P, const Row_block& Z, Eigen::Index c
 
 /// Conjugate gradient on the r columns of B at once (r independent PCG recurrences that
 /// share the operator and preconditioner applications).  `apply_A(const Row_block&,
-/// Row_block&)`, `apply_P(const Row_block&, Row_block&)`; both must be linear, act on
-/// each column independently and map a zero column to a zero column.  Column c stops
+/// Row_block&)`, `apply_P(const Row_block&, Row_block&, const std::vector<char>& active)`
+/// (`active[c]`: column c has not stopped yet; the others are zero and may be skipped);
+/// both must be linear, act on each column independently and map a zero column to a
+/// zero column.  Column c stops
 /// when ||b_c − A x_c|| <= tolerances[c] ||b_c||.  Every column follows exactly the
 /// arithmetic of a one-column call (reductions in row order, as `column_dot()`).
 template <class ApplyA, class ApplyP>
@@ -299,9 +301,9 @@ Block_PCG_report block_conjugate_gradient(ApplyA&& apply_A, ApplyP&& apply_P, co
     for(std::size_t c = 0; c < nr; ++c) active[c] = !done[c];
   };
   if(n_done < r) {
-    apply_P(R, Z);
-    P = Z;
     set_active();
+    apply_P(R, Z, active);
+    P = Z;
     column_dots(R, Z, active, rz);
     for(int it = 0; it < max_iterations && n_done < r; ++it) {
       apply_A(P, Q);
@@ -329,8 +331,8 @@ Block_PCG_report block_conjugate_gradient(ApplyA&& apply_A, ApplyP&& apply_P, co
         }
       }
       if(n_done == r) break;
-      apply_P(R, Z);
       set_active();
+      apply_P(R, Z, active);
       column_dots(R, Z, active, dots);
       for(std::size_t c = 0; c < nr; ++c) {
         if(!active[c]) continue;
@@ -474,7 +476,8 @@ public:
   }
 
   /// Prepares workspace `slot` (0 or 1): each has its own coarse factor and work
-  /// vectors, so that two solves with different anchors can run concurrently.
+  /// vectors: the two columns of a block solve (different anchors) are set up and
+  /// corrected concurrently.
   bool prepare_workspace(int slot)
   {
     if(!m_built || slot < 0 || slot > 1) return false;
@@ -649,7 +652,8 @@ private:
 #ifdef CGAL_POINT_SET_EMD_3_TRACE_SOLVES
     auto t1 = std::chrono::steady_clock::now();
 #endif
-    w.coarse.solve(w.bc, w.xc);
+    if(!w.coarse.solve(w.bc, w.xc) || w.xc.rows() != w.bc.rows() || w.xc.cols() != w.bc.cols())
+      w.xc = Eigen::MatrixXd::Zero(w.bc.rows(), w.bc.cols()); // no correction
 #ifdef CGAL_POINT_SET_EMD_3_TRACE_SOLVES
     auto t2 = std::chrono::steady_clock::now();
 #endif
@@ -681,7 +685,8 @@ private:
       Workspace& wk = m_work[c];
       if(c >= r || !coarse[c]) return;
       wk.bc = w.wc.col(c);
-      wk.coarse.solve(wk.bc, wk.xc);
+      if(!wk.coarse.solve(wk.bc, wk.xc) || wk.xc.rows() != wk.bc.rows() || wk.xc.cols() != 1)
+        wk.xc = Eigen::MatrixXd::Zero(wk.bc.rows(), 1); // no correction: PCG still converges, slower
     };
     run_concurrently(par && r == 2 && coarse[0] && coarse[1], [&] { solve(0); }, [&] { solve(1); });
 #ifdef CGAL_POINT_SET_EMD_3_TRACE_SOLVES
@@ -948,7 +953,7 @@ struct Envelope_solver_options : Two_level_settings
   Cholesky_ordering ordering = Cholesky_ordering::Automatic;
 };
 
-/// What the last `interpolate()` call did.
+/// What the last `interpolate()` call did (for `interpolate_pair()`: one per envelope).
 struct Envelope_solve_report
 {
   Envelope_strategy strategy = Envelope_strategy::Direct;
@@ -956,7 +961,8 @@ struct Envelope_solve_report
   double relative_residual = 0.;
   bool success = false;
   /// Wall-clock seconds of the per-call preconditioner setup (PCG_two_level: coarse
-  /// operator correction + numeric factorisation) and of the iterations.
+  /// operator correction + numeric factorisation; not the one-time build of the coarse
+  /// space) and of the iterations (in a pair: of the block solve of both envelopes).
   double setup_seconds = 0.;
   double iteration_seconds = 0.;
 };
@@ -1088,10 +1094,16 @@ public:
       m_report = Envelope_solve_report();
       m_second_report = Envelope_solve_report();
       const Envelope_system sa = make_system(a, fi, m), sb = make_system(b, fi, m);
+      bool setup_failed = false;
       std::vector<Eigen::VectorXd> g = solve_pcg({&sa, &sb}, {ga.size() ? &ga : nullptr, gb.size() ? &gb : nullptr},
-                                                 {&m_report, &m_second_report});
-      upper = finish_solve(sa, std::move(g[0]), a, fi, m_report);
-      lower = finish_solve(sb, std::move(g[1]), b, fi, m_second_report);
+                                                 {&m_report, &m_second_report}, &setup_failed);
+      if(setup_failed) { // each envelope on its own, as two interpolate() calls would do
+        upper = interpolate_in_internal_order(a, fi, m, ga.size() ? &ga : nullptr, m_report);
+        lower = interpolate_in_internal_order(b, fi, m, gb.size() ? &gb : nullptr, m_second_report);
+      } else {
+        upper = finish_solve(sa, std::move(g[0]), a, fi, m_report);
+        lower = finish_solve(sb, std::move(g[1]), b, fi, m_second_report);
+      }
     }
     return {m_order.rows_to_external(upper), m_order.rows_to_external(lower)};
   }
@@ -1310,8 +1322,10 @@ private:
   // arithmetic it has alone.  On failure the reports say so and the column is f̂.
   std::vector<Eigen::VectorXd> solve_pcg(const std::vector<const Envelope_system*>& sys,
                                          const std::vector<const Eigen::VectorXd*>& guesses,
-                                         const std::vector<Envelope_solve_report*>& reports)
+                                         const std::vector<Envelope_solve_report*>& reports,
+                                         bool* setup_failed = nullptr)
   {
+    if(setup_failed != nullptr) *setup_failed = false;
     const Eigen::Index n = m_L.rows(), r = Eigen::Index(sys.size());
     CGAL_assertion(r >= 1 && r <= 2 && guesses.size() == sys.size() && reports.size() == sys.size());
     const bool par = m_options.parallel;
@@ -1355,7 +1369,8 @@ private:
           std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     };
     run_concurrently(par && r == 2 && coarse[0] && coarse[1], [&] { set_up(0); }, [&] { set_up(1); });
-    if(!ok[0] || !ok[1]) {
+    if(!ok[0] || !ok[1]) { // a preconditioner could not be set up (cannot happen in practice)
+      if(setup_failed != nullptr) *setup_failed = true;
       for(Envelope_solve_report* rep : reports) rep->success = false;
       return fail;
     }
@@ -1371,9 +1386,11 @@ private:
     };
     auto apply_A = [&](const Row_block& v, Row_block& out) { apply_A_then(v, out, Store()); };
     Eigen::MatrixXd Zc;
-    auto apply_P = [&](const Row_block& R, Row_block& out) {
-      if(coarse[0] || coarse[1])
-        m_two_level.apply_block(R, out, apply_A_then, inv_diag, msk.data(), coarse);
+    auto apply_P = [&](const Row_block& R, Row_block& out, const std::vector<char>& active) {
+      // the V-cycle only while a two-level column is still iterating
+      const bool coarse_now[2] = {coarse[0] && active[0] != 0, r == 2 && coarse[1] && active[1] != 0};
+      if(coarse_now[0] || coarse_now[1])
+        m_two_level.apply_block(R, out, apply_A_then, inv_diag, msk.data(), coarse_now);
       else if(strategy == Envelope_strategy::PCG_shifted_cholesky) {
         m_cholesky.solve(Eigen::MatrixXd(R), Zc); // R vanishes on Λ already
         out = Zc;
@@ -1386,7 +1403,7 @@ private:
         return;
       }
       for(Eigen::Index c = 0; c < r; ++c)
-        if(jacobi[c]) out.col(c) = inv_diag.col(c).cwiseProduct(R.col(c));
+        if(!coarse_now[c]) out.col(c) = inv_diag.col(c).cwiseProduct(R.col(c)); // Jacobi, or a zero column
     };
 
     // unknowns: x_c = g_c − g0_c on F, g0 = the initial guess, or the mean anchor value
@@ -1429,16 +1446,6 @@ private:
         if(sys[cc]->is_anchor[std::size_t(i)]) g[cc][i] = sys[cc]->fhat[i];
     }
     return g;
-  }
-
-  std::size_t distinct_anchors(const std::vector<std::size_t>& anchors) const
-  {
-    const std::size_t n = std::size_t(m_L.rows());
-    std::vector<char> seen(n, 0);
-    std::size_t count = 0;
-    for(std::size_t a : anchors)
-      if(a < n && !seen[a]) { seen[a] = 1; ++count; }
-    return count;
   }
 
   bool densely_anchored(std::size_t anchors) const
@@ -1751,7 +1758,7 @@ private:
       sparse_times_block(transposed_csr(m_L), tmp, out, par, m_shift.data(), nullptr, &v);
     };
     const Eigen::VectorXd inv_diag = m_diag.cwiseInverse();
-    auto apply_P = [&](const Row_block& r, Row_block& out) {
+    auto apply_P = [&](const Row_block& r, Row_block& out, const std::vector<char>&) {
       if(m_jacobi)
         out.noalias() = inv_diag.asDiagonal() * r;
       else
