@@ -241,7 +241,8 @@ inline void column_dots(const Row_block& A, const Row_block& B, const std::vecto
     if(active.empty() || active[std::size_t(c)]) dots[std::size_t(c)] = column_dot(A, c, B, c);
 }
 
-// Column c of a CG step: x += α p, r −= α q; returns ||r||² (summed as `column_dot()`).
+// Column c of a CG step: x += α p, r −= α q; returns ||r||², summed in the same
+// order as `column_dot(R, c, R, c)` (four partial sums over rows i mod 4), in the same pass.
 inline double cg_update_column(Row_block& X, Row_block& R, const Row_block& P, const Row_block& Q,
                                Eigen::Index c, double alpha)
 {
@@ -250,11 +251,18 @@ inline double cg_update_column(Row_block& X, Row_block& R, const Row_block& P, c
   double* res = R.data() + c;
   const double* p = P.data() + c;
   const double* q = Q.data() + c;
-  for(Eigen::Index i = 0; i < n; ++i) {
-    x[i * r] += alpha * p[i * r];
-    res[i * r] -= alpha * q[i * r];
-  }
-  return column_dot(R, c, R, c);
+  double s[4] = {0., 0., 0., 0.};
+  auto step = [&](Eigen::Index i, int t) {
+    const Eigen::Index k = i * r;
+    x[k] += alpha * p[k];
+    res[k] -= alpha * q[k];
+    s[t] += res[k] * res[k];
+  };
+  Eigen::Index i = 0;
+  for(; i + 4 <= n; i += 4)
+    for(int t = 0; t < 4; ++t) step(i + t, t);
+  for(; i < n; ++i) step(i, int(i % 4));
+  return (s[0] + s[1]) + (s[2] + s[3]);
 }
 
 // Column c of P = Z + β P.
@@ -271,9 +279,9 @@ inline void cg_direction_column(Row_block& P, const Row_block& Z, Eigen::Index c
 /// Row_block&)`, `apply_P(const Row_block&, Row_block&, const std::vector<char>& active)`
 /// (`active[c]`: column c has not stopped yet; the others are zero and may be skipped);
 /// both must be linear, act on each column independently and map a zero column to a
-/// zero column.  Column c stops
-/// when ||b_c − A x_c|| <= tolerances[c] ||b_c||.  Every column follows exactly the
-/// arithmetic of a one-column call (reductions in row order, as `column_dot()`).
+/// zero column.  Column c stops when ||b_c − A x_c|| <= tolerances[c] ||b_c||.  Every
+/// column follows exactly the arithmetic of a one-column call (its reductions are
+/// `column_dot()`, whose summation order does not depend on the number of columns).
 template <class ApplyA, class ApplyP>
 Block_PCG_report block_conjugate_gradient(ApplyA&& apply_A, ApplyP&& apply_P, const Row_block& B,
                                           Row_block& X, const std::vector<double>& tolerances,
