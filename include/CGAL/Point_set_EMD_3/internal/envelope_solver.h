@@ -231,14 +231,13 @@ struct Block_PCG_report : PCG_report
   std::vector<char> column_converged;
 };
 
-// The dot products of the columns of A and B that `active` selects (all when empty),
-// each as `column_dot()`.
+// The dot products of the columns of A and B that `active` selects, each as `column_dot()`.
 inline void column_dots(const Row_block& A, const Row_block& B, const std::vector<char>& active,
                         std::vector<double>& dots)
 {
   dots.assign(std::size_t(A.cols()), 0.);
   for(Eigen::Index c = 0; c < A.cols(); ++c)
-    if(active.empty() || active[std::size_t(c)]) dots[std::size_t(c)] = column_dot(A, c, B, c);
+    if(active[std::size_t(c)]) dots[std::size_t(c)] = column_dot(A, c, B, c);
 }
 
 // Column c of a CG step: x += α p, r −= α q; returns ||r||², summed in the same
@@ -292,7 +291,7 @@ Block_PCG_report block_conjugate_gradient(ApplyA&& apply_A, ApplyP&& apply_P, co
   const std::size_t nr = std::size_t(r);
   CGAL_assertion(tolerances.size() == nr);
   if(X.rows() != n || X.cols() != r) X = Row_block::Zero(n, r);
-  std::vector<double> bn(nr), rn(nr), rz(nr), alpha(nr), beta(nr), dots;
+  std::vector<double> bn(nr), rn(nr), rz(nr), dots;
   std::vector<char> done(nr, 0), active(nr, 0);
   rep.column_iterations.assign(nr, 0);
   Row_block R(n, r), Z(n, r), P(n, r), Q(n, r);
@@ -320,18 +319,11 @@ Block_PCG_report block_conjugate_gradient(ApplyA&& apply_A, ApplyP&& apply_P, co
       for(std::size_t c = 0; c < nr; ++c) {
         if(!active[c]) continue;
         if(!(dots[c] > 0.)) { // loss of positive definiteness: give up on this column
-          done[c] = 2; ++n_done; active[c] = 0;
+          done[c] = 2; ++n_done;
           R.col(Eigen::Index(c)).setZero(); P.col(Eigen::Index(c)).setZero();
           continue;
         }
-        alpha[c] = rz[c] / dots[c];
-      }
-      std::vector<double> rr(nr, 0.);
-      for(std::size_t c = 0; c < nr; ++c)
-        if(active[c]) rr[c] = cg_update_column(X, R, P, Q, Eigen::Index(c), alpha[c]);
-      for(std::size_t c = 0; c < nr; ++c) {
-        if(!active[c]) continue;
-        rn[c] = std::sqrt(rr[c]);
+        rn[c] = std::sqrt(cg_update_column(X, R, P, Q, Eigen::Index(c), rz[c] / dots[c]));
         rep.column_iterations[c] = it + 1;
         if(rn[c] <= tolerances[c] * bn[c]) {
           done[c] = 1; ++n_done;
@@ -344,11 +336,9 @@ Block_PCG_report block_conjugate_gradient(ApplyA&& apply_A, ApplyP&& apply_P, co
       column_dots(R, Z, active, dots);
       for(std::size_t c = 0; c < nr; ++c) {
         if(!active[c]) continue;
-        beta[c] = dots[c] / rz[c];
+        cg_direction_column(P, Z, Eigen::Index(c), dots[c] / rz[c]);
         rz[c] = dots[c];
       }
-      for(std::size_t c = 0; c < nr; ++c)
-        if(active[c]) cg_direction_column(P, Z, Eigen::Index(c), beta[c]);
     }
   }
   rep.converged = true;
