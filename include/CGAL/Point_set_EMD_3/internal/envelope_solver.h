@@ -1332,15 +1332,15 @@ private:
     for(const Envelope_system* s : sys) fail.push_back(s->fhat);
 
     // per column: strategy, diagonal m²D, anchor mask, inverse diagonal
-    bool jacobi[2] = {false, false}, coarse[2] = {false, false};
+    bool coarse[2] = {false, false};
     Row_block D(n, r), inv_diag(n, r);
     std::vector<char> msk(static_cast<std::size_t>(n * r));
     for(Eigen::Index c = 0; c < r; ++c) {
       const Envelope_system& s = *sys[std::size_t(c)];
-      jacobi[c] = strategy == Envelope_strategy::PCG_jacobi ||
-                  (strategy == Envelope_strategy::PCG_two_level && densely_anchored(s.is_anchor));
-      coarse[c] = strategy == Envelope_strategy::PCG_two_level && !jacobi[c];
-      reports[std::size_t(c)]->strategy = jacobi[c] ? Envelope_strategy::PCG_jacobi : strategy;
+      const bool jacobi = strategy == Envelope_strategy::PCG_jacobi ||
+                          (strategy == Envelope_strategy::PCG_two_level && densely_anchored(s.is_anchor));
+      coarse[c] = strategy == Envelope_strategy::PCG_two_level && !jacobi;
+      reports[std::size_t(c)]->strategy = jacobi ? Envelope_strategy::PCG_jacobi : strategy;
       D.col(c) = s.D;
       for(Eigen::Index i = 0; i < n; ++i) msk[std::size_t(i * r + c)] = s.is_anchor[std::size_t(i)];
       Eigen::VectorXd inv = (m_diagA + s.D).cwiseInverse();
@@ -1446,14 +1446,12 @@ private:
     return g;
   }
 
-  bool densely_anchored(std::size_t anchors) const
-  {
-    const double fraction = m_options.jacobi_anchor_fraction;
-    return fraction > 0. && m_L.rows() > 0 && double(anchors) >= fraction * double(m_L.rows());
-  }
+  // At least `jacobi_anchor_fraction` of the points are anchors (Jacobi is then used).
   bool densely_anchored(const std::vector<char>& is_anchor) const
   {
-    return densely_anchored(std::size_t(std::count(is_anchor.begin(), is_anchor.end(), char(1))));
+    const double fraction = m_options.jacobi_anchor_fraction;
+    const double anchors = double(std::count(is_anchor.begin(), is_anchor.end(), char(1)));
+    return fraction > 0. && m_L.rows() > 0 && anchors >= fraction * double(m_L.rows());
   }
 
   // Builds the coarse space once; a failed build is not retried (the solves then fall
