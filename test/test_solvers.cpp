@@ -279,6 +279,81 @@ static std::vector<Point> smoothed(std::vector<Point_with_normal> pwn, bool para
   return c.points;
 }
 
+// The block-Jacobi smoother of the envelope preconditioner (blocks of consecutive
+// points in the Morton order): its damping estimate against the exact largest
+// eigenvalue of B⁻¹LᵀL (dense generalized eigenproblem on a small cloud), and its
+// effect on the iteration count against point Jacobi on the sparse-anchor envelope.
+static void test_block_smoother()
+{
+  std::cout << "Block-Jacobi smoother of the two-level preconditioner" << std::endl;
+  {
+    std::vector<Point_with_normal> pwn = sample_torus(1.0, 0.4, 0.06);
+    add_gaussian_noise(pwn, 0.01, 5);
+    Indexed_cloud c(pwn);
+    const Eigen::SparseMatrix<double> L = CGAL::point_set_laplacian_matrix<CGAL::Sequential_tag>(
+      c.indices, k, CGAL::parameters::point_map(c.point_map()));
+    const Eigen::Index n = L.rows();
+    std::vector<std::size_t> adj_ptr(std::size_t(n) + 1), adj; // the kNN graph, from L's pattern
+    for (Eigen::Index i = 0; i < n; ++i) {
+      for (Eigen::SparseMatrix<double>::InnerIterator it(L, i); it; ++it)
+        if (it.row() != i) adj.push_back(std::size_t(it.row()));
+      adj_ptr[std::size_t(i) + 1] = adj.size();
+    }
+    const int block = 24;
+    EI::Two_level_preconditioner tl;
+    EI::Two_level_settings settings;
+    settings.parallel = false;
+    const bool built = tl.build(L, adj_ptr, adj, settings) &&
+                       tl.build_block_smoother(L, EI::Sp_row_matrix(L), block);
+    check(built && tl.uses_block_smoother(), "the block smoother is built");
+    // ground truth: λmax of A x = λ B x, A = LᵀL, B = its diagonal blocks
+    const Eigen::MatrixXd A = Eigen::MatrixXd(Eigen::SparseMatrix<double>(L.transpose() * L));
+    Eigen::MatrixXd B = Eigen::MatrixXd::Zero(n, n);
+    for (Eigen::Index b = 0; b < n; b += block) {
+      const Eigen::Index s = std::min<Eigen::Index>(block, n - b);
+      B.block(b, b, s, s) = A.block(b, b, s, s);
+    }
+    Eigen::GeneralizedSelfAdjointEigenSolver<Eigen::MatrixXd> eig(A, B, Eigen::EigenvaluesOnly);
+    const double lambda = eig.eigenvalues().maxCoeff();
+    std::cout << "    " << n << " points, exact lambda_max(B^-1 A) " << lambda << ", estimate "
+              << tl.block_lambda_max() << ", damping " << tl.block_damping() << std::endl;
+    check(eig.info() == Eigen::Success && tl.block_lambda_max() / 1.05 <= lambda * (1 + 1e-9),
+          "damping estimate: the Rayleigh quotient is at most lambda_max (estimate / 1.05 / exact)",
+          tl.block_lambda_max() / 1.05 / lambda);
+    check(tl.block_lambda_max() >= 0.9 * lambda,
+          "damping estimate: within 10 % of lambda_max (estimate / exact)", tl.block_lambda_max() / lambda);
+    check(tl.block_damping() * lambda < 2.0,
+          "the smoothing steps converge, so the V-cycle is positive definite (damping x lambda_max < 2)",
+          tl.block_damping() * lambda);
+  }
+
+  Solver_problem P;
+  std::vector<std::size_t> sparse;
+  for (std::size_t t = 0; t < P.maxima.size(); t += std::max<std::size_t>(1, P.maxima.size() / 12))
+    sparse.push_back(P.maxima[t]);
+  EI::Envelope_solver_options exact_options, blocks, points;
+  exact_options.strategy = EI::Envelope_strategy::Direct;
+  points.smoother_block_size = 0; // point Jacobi
+  EI::Envelope_solver exact(P.L, P.nb.index, exact_options), with_blocks(P.L, P.nb.index, blocks, &P.xyz),
+    with_points(P.L, P.nb.index, points, &P.xyz);
+  for (double m : {0.0, 0.1 * P.mean_diag}) {
+    const std::string what = std::string(m == 0 ? "Eq. 9" : "Eq. 18-19") + ", 12 anchors";
+    const Eigen::VectorXd ge = exact.interpolate(sparse, P.f, m);
+    const Eigen::VectorXd gb = with_blocks.interpolate(sparse, P.f, m);
+    const int its_blocks = with_blocks.last_report().iterations;
+    const Eigen::VectorXd gp = with_points.interpolate(sparse, P.f, m);
+    const int its_points = with_points.last_report().iterations;
+    check(with_blocks.two_level().uses_block_smoother() && !with_points.two_level().uses_block_smoother(),
+          what + ": the default uses the block smoother, block size 0 point Jacobi");
+    check((ge - gb).norm() / ge.norm() < 1e-4,
+          what + ": block smoother vs direct (rel. 2-norm, documented bound 1e-4)", (ge - gb).norm() / ge.norm());
+    check((ge - gp).norm() / ge.norm() < 1e-4,
+          what + ": point Jacobi vs direct (rel. 2-norm, documented bound 1e-4)", (ge - gp).norm() / ge.norm());
+    check(its_blocks < its_points, what + ": PCG iterations, block smoother / point Jacobi",
+          double(its_blocks) / its_points);
+  }
+}
+
 static void test_smoothing_invariance_and_tags()
 {
   std::cout << "emd_smooth_point_set: scale, origin and concurrency tag" << std::endl;
@@ -310,6 +385,7 @@ int main()
 {
   test_envelope_and_reconstruction_accuracy();
   test_solvers_with_coordinates();
+  test_block_smoother();
   test_smoothing_invariance_and_tags();
   return finish("test_solvers");
 }

@@ -8,6 +8,7 @@
 #define CGAL_POINT_SET_EMD_3_INTERNAL_ENVELOPE_SOLVER_H
 
 #include <CGAL/assertions.h>
+#include <CGAL/Point_set_EMD_3/internal/block_jacobi_smoother.h>
 #include <CGAL/Point_set_EMD_3/internal/locality.h>
 #include <CGAL/Point_set_EMD_3/internal/sparse_cholesky.h>
 
@@ -405,6 +406,13 @@ struct Two_level_settings
   bool multiplicative = true;
   /// Jacobi damping.
   double jacobi_damping = 0.7;
+  /// Envelope solver with point coordinates (Morton order): the V-cycle smooths with
+  /// the block-Jacobi smoother on blocks of this many consecutive points
+  /// (`Block_jacobi_smoother`) instead of point Jacobi; 0 or 1: point Jacobi.
+  int smoother_block_size = 24;
+  /// Largest damping of the block-Jacobi smoother; `build_block_smoother()` lowers it
+  /// to 1.8 / λ̂ when the estimated largest eigenvalue λ̂ of B⁻¹LᵀL asks for it.
+  double block_damping = 0.8;
   /// Parallel sparse products with TBB (when CGAL_LINKED_WITH_TBB is defined); every
   /// output entry is summed by one thread in a fixed order: results do not depend on
   /// the number of threads.
@@ -493,6 +501,7 @@ public:
                    int slot = 0)
   {
     if(!prepare_workspace(slot)) return false;
+    if(m_blocks.built()) m_blocks.set_anchors(is_anchor, d, slot);
 #ifdef CGAL_POINT_SET_EMD_3_TRACE_SOLVES
     const auto ts0 = std::chrono::steady_clock::now();
 #endif
@@ -607,6 +616,32 @@ public:
                    const Row_block& inv_diag, const char* mask, const bool coarse[2])
   {
     Workspace& w = m_work[0];
+    if(m_blocks.built() && m_settings.multiplicative) {
+      // the same V-cycle with the block smoother B: out = ωB⁻¹R, coarse correction of
+      // R − A out, out += ωB⁻¹(R − A out); columns without a coarse factor are zero
+      // (the caller smooths them with point Jacobi)
+      out.resize(R.rows(), R.cols());
+      for(Eigen::Index c = 0; c < R.cols(); ++c)
+        if(!coarse[c]) out.col(c).setZero();
+#ifdef CGAL_POINT_SET_EMD_3_TRACE_SOLVES
+      auto t0 = std::chrono::steady_clock::now();
+#endif
+      m_blocks.apply(R, out, m_block_damping, false, coarse);
+#ifdef CGAL_POINT_SET_EMD_3_TRACE_SOLVES
+      auto t1 = std::chrono::steady_clock::now();
+#endif
+      apply_A_then(out, w.w2, Residual{R.data()});
+      coarse_correct_pair(w.w2, out, mask, coarse);
+      apply_A_then(out, w.w2, Residual{R.data()});
+#ifdef CGAL_POINT_SET_EMD_3_TRACE_SOLVES
+      auto t2 = std::chrono::steady_clock::now();
+#endif
+      m_blocks.apply(w.w2, out, m_block_damping, true, coarse);
+#ifdef CGAL_POINT_SET_EMD_3_TRACE_SOLVES
+      w.trace_s += std::chrono::duration<double>(t1 - t0 + std::chrono::steady_clock::now() - t2).count();
+#endif
+      return;
+    }
     const double om = m_settings.jacobi_damping;
     out.noalias() = (om * inv_diag).cwiseProduct(R);
     if(!m_settings.multiplicative) {
@@ -618,6 +653,44 @@ public:
     apply_A_then(out, w.w2, Jacobi_step{out.data(), inv_diag.data(), om, R.data()}); // post-smoothing
     out.swap(w.w2);
   }
+
+  /// Replaces point Jacobi in `apply_block()` by the block-Jacobi smoother on blocks of
+  /// `block_size` consecutive points of L (n x n; `Lr` its row-major copy).  The damping
+  /// is `Two_level_settings::block_damping`, lowered to 1.8 / λ̂ if needed, where λ̂ is
+  /// the largest eigenvalue of B⁻¹LᵀL estimated by 20 power iterations (the smoothing
+  /// steps of the V-cycle must satisfy ω λmax < 2 for the preconditioner to stay
+  /// positive definite).  Returns false (and keeps point Jacobi) if a block cannot be
+  /// factorised or the estimate fails.
+  bool build_block_smoother(const SpMat& L, const Sp_row_matrix& Lr, int block_size)
+  {
+#ifdef CGAL_POINT_SET_EMD_3_TRACE_SOLVES
+    const auto tb0 = std::chrono::steady_clock::now();
+#endif
+    if(!m_blocks.build(L, Lr, block_size, m_settings.parallel)) {
+      m_blocks = Block_jacobi_smoother();
+      return false;
+    }
+#ifdef CGAL_POINT_SET_EMD_3_TRACE_SOLVES
+    const auto tb1 = std::chrono::steady_clock::now();
+#endif
+    const double lambda = estimate_block_lambda_max(L, Lr);
+    if(!(lambda > 0.) || !std::isfinite(lambda)) {
+      m_blocks = Block_jacobi_smoother();
+      return false;
+    }
+    m_block_lambda = lambda;
+    m_block_damping = std::min(m_settings.block_damping, 1.8 / lambda);
+#ifdef CGAL_POINT_SET_EMD_3_TRACE_SOLVES
+    std::fprintf(stderr, "block smoother: blocks of %d, lambda_max(B^-1 A) ~ %.3f, damping %.3f; blocks %.3f s, estimate %.3f s\n",
+                 block_size, lambda, m_block_damping, std::chrono::duration<double>(tb1 - tb0).count(),
+                 std::chrono::duration<double>(std::chrono::steady_clock::now() - tb1).count());
+#endif
+    return true;
+  }
+  bool uses_block_smoother() const { return m_blocks.built(); }
+  double block_damping() const { return m_block_damping; }
+  /// λ̂ of `build_block_smoother()` (0 if not estimated).
+  double block_lambda_max() const { return m_block_lambda; }
 
   Eigen::Index coarse_size() const { return m_P.cols(); }
   const SpMat& prolongation() const { return m_P; }
@@ -634,7 +707,7 @@ private:
     Row_block w1, w2, w3, wc;
     Eigen::MatrixXd bc, xc;
 #ifdef CGAL_POINT_SET_EMD_3_TRACE_SOLVES
-    double trace_p = 0, trace_c = 0;
+    double trace_p = 0, trace_c = 0, trace_s = 0;
 #endif
   };
 
@@ -709,6 +782,7 @@ public:
   // seconds in the prolongation products, coarse solves
   double trace_p() const { return m_work[0].trace_p + m_work[1].trace_p; }
   double trace_c() const { return m_work[0].trace_c + m_work[1].trace_c; }
+  double trace_s() const { return m_work[0].trace_s; }
 private:
 #endif
 
@@ -882,8 +956,35 @@ private:
     return P;
   }
 
+  // Power iteration x ← B⁻¹Ax / ||B⁻¹Ax|| (A = LᵀL, B its anchor-free blocks) from a
+  // fixed start; returns the last Rayleigh quotient xᵀAx / xᵀBx, times 1.05 (the
+  // quotient approaches λmax from below).
+  double estimate_block_lambda_max(const SpMat& L, const Sp_row_matrix& Lr) const
+  {
+    const Eigen::Index n = L.rows();
+    if(n == 0) return 0.;
+    Eigen::VectorXd x(n), t(n), Ax(n), Bx, z;
+    for(Eigen::Index i = 0; i < n; ++i) x[i] = std::sin(0.7 * double(i) + 0.3) + 0.5 * std::cos(0.013 * double(i));
+    double lambda = 0.;
+    for(int it = 0; it < 20; ++it) {
+      x /= x.norm();
+      sparse_times_block(csr(Lr), x.data(), t.data(), 1, m_settings.parallel);
+      sparse_times_block(transposed_csr(L), t.data(), Ax.data(), 1, m_settings.parallel);
+      m_blocks.multiply_blocks(x, Bx);
+      const double xBx = x.dot(Bx);
+      if(!(xBx > 0.)) return 0.;
+      lambda = x.dot(Ax) / xBx;
+      m_blocks.solve_blocks(Ax, z);
+      if(!(z.norm() > 0.)) break;
+      x = z;
+    }
+    return 1.05 * lambda;
+  }
+
   Two_level_settings m_settings;
   Eigen::Index m_n = 0;
+  Block_jacobi_smoother m_blocks;
+  double m_block_damping = 0.8, m_block_lambda = 0.;
   SpMat m_P;                  // prolongation n x nc
   Sp_row_matrix m_Pr, m_Pt, m_Cr;
   SpMat m_pattern;            // upper triangle of the coarse pattern
@@ -1464,8 +1565,11 @@ private:
     const std::size_t n = std::size_t(m_L.rows());
     std::vector<std::size_t> adj_ptr(n + 1);
     for(std::size_t i = 0; i <= n; ++i) adj_ptr[i] = i * m_k;
-    m_two_level.build(m_L, adj_ptr, m_neighbors, m_options,
-                      m_ordered_points.empty() ? nullptr : &m_ordered_points);
+    const bool built = m_two_level.build(m_L, adj_ptr, m_neighbors, m_options,
+                                         m_ordered_points.empty() ? nullptr : &m_ordered_points);
+    // blocks of consecutive points are surface patches only in the Morton order
+    if(built && !m_ordered_points.empty() && m_options.smoother_block_size > 1)
+      m_two_level.build_block_smoother(m_L, m_Lr, m_options.smoother_block_size);
   }
 
   Locality_order m_order;     // internal order of the points (identity without points)
