@@ -352,6 +352,23 @@ static void test_block_smoother()
     check(its_blocks < its_points, what + ": PCG iterations, block smoother / point Jacobi",
           double(its_blocks) / its_points);
   }
+
+  // the reconstruction (Eq. 12) at the class default τ = 0.1 mean|L_ii| (two-level)
+  const double tau = 0.1 * P.mean_diag;
+  EI::Reconstruction_solver_options no_blocks;
+  no_blocks.smoother_block_size = 0;
+  EI::Reconstruction_solver factorised(P.L, tau),
+    rec_blocks(P.L, tau, EI::Reconstruction_mode::Iterative, EI::Reconstruction_solver_options(), &P.xyz),
+    rec_points(P.L, tau, EI::Reconstruction_mode::Iterative, no_blocks, &P.xyz);
+  const Eigen::MatrixXd rhs = P.reconstruction_rhs();
+  const Eigen::MatrixXd Ue = factorised.solve(rhs), Ub = rec_blocks.solve(rhs), Up = rec_points.solve(rhs);
+  const int its_blocks = rec_blocks.last_report().iterations, its_points = rec_points.last_report().iterations;
+  check(rec_blocks.uses_block_smoother() && !rec_points.uses_block_smoother(),
+        "Eq. 12: the default uses the block smoother, block size 0 point Jacobi");
+  check((Ue - Ub).norm() / Ue.norm() < 1e-6, "Eq. 12: block smoother vs factorised (rel.)",
+        (Ue - Ub).norm() / Ue.norm());
+  check(its_blocks < its_points, "Eq. 12: PCG iterations, block smoother / point Jacobi",
+        double(its_blocks) / its_points);
 }
 
 static void test_smoothing_invariance_and_tags()

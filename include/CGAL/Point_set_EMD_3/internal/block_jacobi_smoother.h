@@ -70,9 +70,10 @@ public:
   typedef Eigen::SparseMatrix<double, Eigen::ColMajor, int> SpMat;
   typedef Eigen::SparseMatrix<double, Eigen::RowMajor, int> Sp_row;
 
-  /// `L` (n x n, compressed) and its row-major copy `Lr`.  Returns false if a block of
-  /// LᵀL is not positive definite (then that block falls back to its diagonal).
-  bool build(const SpMat& L, const Sp_row& Lr, int block_size, bool parallel)
+  /// `L` (n x n, compressed) and its row-major copy `Lr`; the blocks are those of
+  /// LᵀL + shift I.  Returns false if a block is not positive definite (then that block
+  /// falls back to its diagonal).
+  bool build(const SpMat& L, const Sp_row& Lr, int block_size, bool parallel, double shift = 0.)
   {
     m_n = L.rows();
     m_size = std::clamp(block_size, 1, max_block_size);
@@ -87,6 +88,7 @@ public:
       for(std::size_t g = g0; g < g1; ++g) {
         assemble(L, Lr, g);
         const int s = block_rows(g);
+        for(int u = 0; u < s; ++u) m_block[g * s2 + std::size_t(u) * std::size_t(s + 1)] += shift;
         ok[g] = invert(m_block.data() + g * s2, X.data(), s);
         std::copy(X.begin(), X.begin() + std::ptrdiff_t(s) * s, m_inverse.begin() + std::ptrdiff_t(g * s2));
       }
@@ -151,6 +153,32 @@ public:
         else
           for(Eigen::Index c = 0; c < r; ++c)
             if(M[c] != nullptr) block_times<1>(M[c], x + b * r + c, y + b * r + c, s, int(r), omega, add);
+      }
+    });
+  }
+
+  /// out = ω B⁻¹ R (or out += ω B⁻¹ R) with the blocks of `build()` for every column
+  /// of the n x r row-major blocks (the reconstruction, r = 3: no anchors).
+  template <class Block>
+  void apply_base(const Block& R, Block& out, double omega, bool add) const
+  {
+    const Eigen::Index r = R.cols();
+    const std::size_t s2 = std::size_t(m_size) * std::size_t(m_size);
+    const double* x = R.data();
+    double* y = out.data();
+    for_each_chunk(groups(), 64, m_parallel, [&](std::size_t g0, std::size_t g1) {
+      for(std::size_t g = g0; g < g1; ++g) {
+        const Eigen::Index b = Eigen::Index(g) * m_size;
+        const int s = block_rows(g);
+        const float* M = m_inverse.data() + g * s2;
+        switch(r) {
+        case 1: block_times<1>(M, x + b, y + b, s, 1, omega, add); break;
+        case 2: block_times<2>(M, x + b * 2, y + b * 2, s, 2, omega, add); break;
+        case 3: block_times<3>(M, x + b * 3, y + b * 3, s, 3, omega, add); break;
+        default:
+          for(Eigen::Index c = 0; c < r; ++c)
+            block_times<1>(M, x + b * r + c, y + b * r + c, s, int(r), omega, add);
+        }
       }
     });
   }

@@ -406,8 +406,8 @@ struct Two_level_settings
   bool multiplicative = true;
   /// Jacobi damping.
   double jacobi_damping = 0.7;
-  /// Envelope solver with point coordinates (Morton order): the V-cycle smooths with
-  /// the block-Jacobi smoother on blocks of this many consecutive points
+  /// Solvers given the point coordinates (Morton order): the V-cycle smooths with the
+  /// block-Jacobi smoother on blocks of this many consecutive points
   /// (`Block_jacobi_smoother`) instead of point Jacobi; 0 or 1: point Jacobi.
   int smoother_block_size = 24;
   /// Largest damping of the block-Jacobi smoother; `build_block_smoother()` lowers it
@@ -589,6 +589,17 @@ public:
              const char* mask, int slot = 0)
   {
     Workspace& w = m_work[slot];
+    if(m_blocks.built() && m_settings.multiplicative) { // the V-cycle with the block smoother
+      out.resize(R.rows(), R.cols());
+      m_blocks.apply_base(R, out, m_block_damping, false);
+      apply_A(out, w.w1);
+      w.w2 = R - w.w1;
+      coarse_correct(w.w2, out, mask, w);
+      apply_A(out, w.w1);
+      w.w2 = R - w.w1;
+      m_blocks.apply_base(w.w2, out, m_block_damping, true);
+      return;
+    }
     const double om = m_settings.jacobi_damping;
     if(!m_settings.multiplicative) {
       out.noalias() = (om * inv_diag).asDiagonal() * R;
@@ -654,26 +665,28 @@ public:
     out.swap(w.w2);
   }
 
-  /// Replaces point Jacobi in `apply_block()` by the block-Jacobi smoother on blocks of
-  /// `block_size` consecutive points of L (n x n; `Lr` its row-major copy).  The damping
-  /// is `Two_level_settings::block_damping`, lowered to 1.8 / λ̂ if needed, where λ̂ is
-  /// the largest eigenvalue of B⁻¹LᵀL estimated by 20 power iterations (the smoothing
-  /// steps of the V-cycle must satisfy ω λmax < 2 for the preconditioner to stay
-  /// positive definite).  Returns false (and keeps point Jacobi) if a block cannot be
-  /// factorised or the estimate fails.
-  bool build_block_smoother(const SpMat& L, const Sp_row_matrix& Lr, int block_size)
+  /// Replaces point Jacobi in `apply_block()` and `apply()` by the block-Jacobi smoother
+  /// on blocks of `block_size` consecutive points of L (n x n; `Lr` its row-major copy),
+  /// for the operator LᵀL + shift I (`apply_block()`: shift 0, the anchors and the
+  /// diagonal per call; `apply()`: the reconstruction's τ²).  The damping is
+  /// `Two_level_settings::block_damping`, lowered to 1.8 / λ̂ if needed, where λ̂ is the
+  /// largest eigenvalue of B⁻¹(LᵀL + shift I) estimated by 20 power iterations (the
+  /// smoothing steps of the V-cycle must satisfy ω λmax < 2 for the preconditioner to
+  /// stay positive definite).  Returns false (and keeps point Jacobi) if a block cannot
+  /// be factorised or the estimate fails.
+  bool build_block_smoother(const SpMat& L, const Sp_row_matrix& Lr, int block_size, double shift = 0.)
   {
 #ifdef CGAL_POINT_SET_EMD_3_TRACE_SOLVES
     const auto tb0 = std::chrono::steady_clock::now();
 #endif
-    if(!m_blocks.build(L, Lr, block_size, m_settings.parallel)) {
+    if(!m_blocks.build(L, Lr, block_size, m_settings.parallel, shift)) {
       m_blocks = Block_jacobi_smoother();
       return false;
     }
 #ifdef CGAL_POINT_SET_EMD_3_TRACE_SOLVES
     const auto tb1 = std::chrono::steady_clock::now();
 #endif
-    const double lambda = estimate_block_lambda_max(L, Lr);
+    const double lambda = estimate_block_lambda_max(L, Lr, shift);
     if(!(lambda > 0.) || !std::isfinite(lambda)) {
       m_blocks = Block_jacobi_smoother();
       return false;
@@ -956,10 +969,10 @@ private:
     return P;
   }
 
-  // Power iteration x ← B⁻¹Ax / ||B⁻¹Ax|| (A = LᵀL, B its anchor-free blocks) from a
-  // fixed start; returns the last Rayleigh quotient xᵀAx / xᵀBx, times 1.05 (the
-  // quotient approaches λmax from below).
-  double estimate_block_lambda_max(const SpMat& L, const Sp_row_matrix& Lr) const
+  // Power iteration x ← B⁻¹Ax / ||B⁻¹Ax|| (A = LᵀL + shift I, B its anchor-free
+  // blocks) from a fixed start; returns the last Rayleigh quotient xᵀAx / xᵀBx, times
+  // 1.05 (the quotient approaches λmax from below).
+  double estimate_block_lambda_max(const SpMat& L, const Sp_row_matrix& Lr, double shift) const
   {
     const Eigen::Index n = L.rows();
     if(n == 0) return 0.;
@@ -970,6 +983,7 @@ private:
       x /= x.norm();
       sparse_times_block(csr(Lr), x.data(), t.data(), 1, m_settings.parallel);
       sparse_times_block(transposed_csr(L), t.data(), Ax.data(), 1, m_settings.parallel);
+      Ax += shift * x;
       m_blocks.multiply_blocks(x, Bx);
       const double xBx = x.dot(Bx);
       if(!(xBx > 0.)) return 0.;
@@ -1781,6 +1795,8 @@ public:
   }
   /// Iterative: true if the Jacobi preconditioner was chosen (see `jacobi_threshold`).
   bool uses_jacobi() const { return m_jacobi; }
+  /// Iterative mode with the two-level preconditioner: its V-cycle uses the block smoother.
+  bool uses_block_smoother() const { return m_two_level && m_two_level->uses_block_smoother(); }
   const Sparse_cholesky& cholesky() const { return m_cholesky; }
 
 private:
@@ -1844,6 +1860,9 @@ private:
     m_two_level.reset(new Two_level_preconditioner());
     m_iterative_ok = m_two_level->build(L, ptr, adj, m_options, m_points.empty() ? nullptr : &m_points) &&
                      m_two_level->set_shift(m_tau2);
+    // blocks of consecutive points are surface patches only in the Morton order
+    if(m_iterative_ok && !m_points.empty() && m_options.smoother_block_size > 1)
+      m_two_level->build_block_smoother(L, Sp_row_matrix(L), m_options.smoother_block_size, m_tau2);
   }
 
   Eigen::MatrixXd solve_block(const Row_block& B, double tolerance,
