@@ -287,13 +287,17 @@ static void test_block_smoother()
 {
   std::cout << "Block-Jacobi smoother of the two-level preconditioner" << std::endl;
   {
-    std::vector<Point_with_normal> pwn = sample_torus(1.0, 0.4, 0.06);
+    std::vector<Point_with_normal> pwn = sample_torus(1.0, 0.4, 0.085);
     add_gaussian_noise(pwn, 0.01, 5);
     Indexed_cloud c(pwn);
-    const Eigen::SparseMatrix<double> L = CGAL::point_set_laplacian_matrix<CGAL::Sequential_tag>(
-      c.indices, k, CGAL::parameters::point_map(c.point_map()));
+    std::vector<Eigen::Vector3d> xyz;
+    for (const Point_with_normal& p : pwn) xyz.emplace_back(p.first.x(), p.first.y(), p.first.z());
+    // in the Morton order, as the solvers use it: blocks of consecutive points are patches
+    const EI::Locality_order order(xyz);
+    const Eigen::SparseMatrix<double> L = order.permute_matrix(CGAL::point_set_laplacian_matrix<CGAL::Sequential_tag>(
+      c.indices, k, CGAL::parameters::point_map(c.point_map())));
     const Eigen::Index n = L.rows();
-    std::vector<std::size_t> adj_ptr(std::size_t(n) + 1), adj; // the kNN graph, from L's pattern
+    std::vector<std::size_t> adj_ptr(std::size_t(n) + 1), adj; // aggregation graph: the pattern of L's columns
     for (Eigen::Index i = 0; i < n; ++i) {
       for (Eigen::SparseMatrix<double>::InnerIterator it(L, i); it; ++it)
         if (it.row() != i) adj.push_back(std::size_t(it.row()));
@@ -303,8 +307,8 @@ static void test_block_smoother()
     EI::Two_level_preconditioner tl;
     EI::Two_level_settings settings;
     settings.parallel = false;
-    const bool built = tl.build(L, adj_ptr, adj, settings) &&
-                       tl.build_block_smoother(L, EI::Sp_row_matrix(L), block);
+    const EI::Sp_row_matrix Lr(L);
+    const bool built = tl.build(L, adj_ptr, adj, settings) && tl.build_block_smoother(L, EI::csr(Lr), block);
     check(built && tl.uses_block_smoother(), "the block smoother is built");
     // ground truth: λmax of A x = λ B x, A = LᵀL, B = its diagonal blocks
     const Eigen::MatrixXd A = Eigen::MatrixXd(Eigen::SparseMatrix<double>(L.transpose() * L));
@@ -320,8 +324,9 @@ static void test_block_smoother()
     check(eig.info() == Eigen::Success && tl.block_lambda_max() / 1.05 <= lambda * (1 + 1e-9),
           "damping estimate: the Rayleigh quotient is at most lambda_max (estimate / 1.05 / exact)",
           tl.block_lambda_max() / 1.05 / lambda);
-    check(tl.block_lambda_max() >= 0.9 * lambda,
-          "damping estimate: within 10 % of lambda_max (estimate / exact)", tl.block_lambda_max() / lambda);
+    check(tl.block_lambda_max() / 1.05 >= 0.9 * lambda,
+          "damping estimate: the Rayleigh quotient is within 10 % of lambda_max (estimate / 1.05 / exact)",
+          tl.block_lambda_max() / 1.05 / lambda);
     check(tl.block_damping() * lambda < 2.0,
           "the smoothing steps converge, so the V-cycle is positive definite (damping x lambda_max < 2)",
           tl.block_damping() * lambda);
@@ -345,6 +350,9 @@ static void test_block_smoother()
     const int its_points = with_points.last_report().iterations;
     check(with_blocks.two_level().uses_block_smoother() && !with_points.two_level().uses_block_smoother(),
           what + ": the default uses the block smoother, block size 0 point Jacobi");
+    check(with_blocks.last_report().strategy == EI::Envelope_strategy::PCG_two_level &&
+            with_blocks.last_report().success && with_points.last_report().success,
+          what + ": both converge by two-level PCG (no direct fallback)");
     check((ge - gb).norm() / ge.norm() < 1e-4,
           what + ": block smoother vs direct (rel. 2-norm, documented bound 1e-4)", (ge - gb).norm() / ge.norm());
     check((ge - gp).norm() / ge.norm() < 1e-4,
@@ -365,6 +373,8 @@ static void test_block_smoother()
   const int its_blocks = rec_blocks.last_report().iterations, its_points = rec_points.last_report().iterations;
   check(rec_blocks.uses_block_smoother() && !rec_points.uses_block_smoother(),
         "Eq. 12: the default uses the block smoother, block size 0 point Jacobi");
+  check(rec_blocks.last_report().iterative && rec_blocks.last_report().success,
+        "Eq. 12: the block-smoothed PCG converges (no factorised fallback)");
   check((Ue - Ub).norm() / Ue.norm() < 1e-6, "Eq. 12: block smoother vs factorised (rel.)",
         (Ue - Ub).norm() / Ue.norm());
   check(its_blocks < its_points, "Eq. 12: PCG iterations, block smoother / point Jacobi",

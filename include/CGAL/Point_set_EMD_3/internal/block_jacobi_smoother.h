@@ -1,12 +1,14 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
 //
-// Block-Jacobi smoother for the two-level preconditioner of the envelope systems
-// (biharmonic interpolation, Eq. 9 and Eq. 18-19): the exact inverse of Ã = (LᵀL)_FF
-// + diag(d) on small patches of consecutive points.
+// Block-Jacobi smoother for the two-level preconditioners of the envelope systems
+// (biharmonic interpolation, Eq. 9 and Eq. 18-19) and of the reconstruction (Eq. 12):
+// the exact inverse of Ã = (LᵀL)_FF + diag(d) on small patches of consecutive points.
 // Internal header: users never include it directly.
 
 #ifndef CGAL_POINT_SET_EMD_3_INTERNAL_BLOCK_JACOBI_SMOOTHER_H
 #define CGAL_POINT_SET_EMD_3_INTERNAL_BLOCK_JACOBI_SMOOTHER_H
+
+#include <CGAL/assertions.h>
 
 #include <Eigen/Cholesky>
 #include <Eigen/Core>
@@ -68,13 +70,15 @@ public:
   static constexpr int max_block_size = 64;
 
   typedef Eigen::SparseMatrix<double, Eigen::ColMajor, int> SpMat;
-  typedef Eigen::SparseMatrix<double, Eigen::RowMajor, int> Sp_row;
 
-  /// `L` (n x n, compressed) and its row-major copy `Lr`; the blocks are those of
-  /// LᵀL + shift I.  Returns false if a block is not positive definite (then that block
-  /// falls back to its diagonal).
-  bool build(const SpMat& L, const Sp_row& Lr, int block_size, bool parallel, double shift = 0.)
+  /// `L` (n x n, compressed) and the compressed row-major arrays of L (`row_ptr`,
+  /// `row_idx`, `row_val`); the blocks are those of LᵀL + shift I.  Returns false if a
+  /// block is not positive definite (e.g. a patch that is a whole connected component
+  /// of the neighbour graph: L 1 = 0 there); the smoother must then not be used.
+  bool build(const SpMat& L, const int* row_ptr, const int* row_idx, const double* row_val,
+             int block_size, bool parallel, double shift = 0.)
   {
+    m_built = false;
     m_n = L.rows();
     m_size = std::clamp(block_size, 1, max_block_size);
     m_parallel = parallel;
@@ -86,7 +90,7 @@ public:
     for_each_chunk(ng, 16, parallel, [&](std::size_t g0, std::size_t g1) {
       std::vector<double> X(s2);
       for(std::size_t g = g0; g < g1; ++g) {
-        assemble(L, Lr, g);
+        assemble(L, row_ptr, row_idx, row_val, g);
         const int s = block_rows(g);
         for(int u = 0; u < s; ++u) m_block[g * s2 + std::size_t(u) * std::size_t(s + 1)] += shift;
         ok[g] = invert(m_block.data() + g * s2, X.data(), s);
@@ -94,8 +98,8 @@ public:
       }
     });
     for(int c = 0; c < 2; ++c) m_column[c] = Column();
-    m_built = true;
-    return std::find(ok.begin(), ok.end(), char(0)) == ok.end();
+    m_built = std::find(ok.begin(), ok.end(), char(0)) == ok.end();
+    return m_built;
   }
 
   bool built() const { return m_built; }
@@ -138,6 +142,8 @@ public:
   void apply(const Block& R, Block& out, double omega, bool add, const bool use[2]) const
   {
     const Eigen::Index r = R.cols();
+    CGAL_assertion(r <= 2);
+    for(Eigen::Index c = 0; c < r; ++c) CGAL_assertion(!use[c] || m_column[c].ready);
     const std::size_t ng = groups();
     const double* x = R.data();
     double* y = out.data();
@@ -234,8 +240,10 @@ private:
   }
 
   // (LᵀL)_GG of block g: entry (i, j) = Σ_r L_ri L_rj, from column j of L and the
-  // rows r it meets (their entries in the column range of G).  Column-major, s x s.
-  void assemble(const SpMat& L, const Sp_row& Lr, std::size_t g)
+  // rows r it meets (their entries in the column range of G; the row arrays are
+  // sorted by column).  Column-major, s x s.
+  void assemble(const SpMat& L, const int* row_ptr, const int* row_idx, const double* row_val,
+                std::size_t g)
   {
     const std::size_t s2 = std::size_t(m_size) * std::size_t(m_size);
     const int b = int(Eigen::Index(g) * m_size), s = block_rows(g);
@@ -243,11 +251,9 @@ private:
     for(int j = b; j < b + s; ++j)
       for(SpMat::InnerIterator it(L, j); it; ++it) {
         const int r = int(it.row());
-        const int* idx = Lr.innerIndexPtr();
-        const int* lo = std::lower_bound(idx + Lr.outerIndexPtr()[r], idx + Lr.outerIndexPtr()[r + 1], b);
-        for(const int* p = lo; p != idx + Lr.outerIndexPtr()[r + 1] && *p < b + s; ++p)
-          B[std::size_t(*p - b) + std::size_t(j - b) * std::size_t(s)] +=
-            Lr.valuePtr()[p - idx] * it.value();
+        const int* end = row_idx + row_ptr[r + 1];
+        for(const int* p = std::lower_bound(row_idx + row_ptr[r], end, b); p != end && *p < b + s; ++p)
+          B[std::size_t(*p - b) + std::size_t(j - b) * std::size_t(s)] += row_val[p - row_idx] * it.value();
       }
   }
 
@@ -261,6 +267,8 @@ private:
     Eigen::LLT<Eigen::MatrixXd> llt(M);
     if(llt.info() == Eigen::Success) {
       Y = llt.solve(Eigen::MatrixXd::Identity(s, s));
+      const Eigen::MatrixXd Yt = Y.transpose();
+      Y = 0.5 * (Y + Yt); // exactly symmetric: the V-cycle applies it before and after
       if(Y.allFinite()) return true;
     }
     Y.setZero();

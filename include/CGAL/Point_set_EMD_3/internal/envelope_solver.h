@@ -411,7 +411,8 @@ struct Two_level_settings
   /// (`Block_jacobi_smoother`) instead of point Jacobi; 0 or 1: point Jacobi.
   int smoother_block_size = 24;
   /// Largest damping of the block-Jacobi smoother; `build_block_smoother()` lowers it
-  /// to 1.8 / λ̂ when the estimated largest eigenvalue λ̂ of B⁻¹LᵀL asks for it.
+  /// to 1.8 / λ̂ when the estimated largest eigenvalue λ̂ of B⁻¹A (A = LᵀL, or
+  /// LᵀL + τ²I for the reconstruction) asks for it.
   double block_damping = 0.8;
   /// Parallel sparse products with TBB (when CGAL_LINKED_WITH_TBB is defined); every
   /// output entry is summed by one thread in a fixed order: results do not depend on
@@ -440,6 +441,8 @@ public:
     m_settings = settings;
     const Eigen::Index n = L.rows();
     m_n = n;
+    m_blocks = Block_jacobi_smoother(); // `build_block_smoother()` may follow
+    m_block_lambda = 0.;
     if(points != nullptr && Eigen::Index(points->size()) != n) points = nullptr;
 #ifdef CGAL_POINT_SET_EMD_3_TRACE_SOLVES
     const auto tb0 = std::chrono::steady_clock::now();
@@ -583,13 +586,15 @@ public:
   }
 
   /// out = M⁻¹ R.  `apply_A` applies the fine operator (masked), `inv_diag` its inverse
-  /// diagonal (zero on anchors), `mask` (or nullptr) the anchors.
+  /// diagonal (zero on anchors), `mask` (or nullptr) the anchors.  With the block
+  /// smoother (`build_block_smoother()`) and no mask (the reconstruction), the V-cycle
+  /// smooths with its anchor-free blocks; with a mask, with point Jacobi.
   template <class ApplyA>
   void apply(const Row_block& R, Row_block& out, ApplyA&& apply_A, const Eigen::VectorXd& inv_diag,
              const char* mask, int slot = 0)
   {
     Workspace& w = m_work[slot];
-    if(m_blocks.built() && m_settings.multiplicative) { // the V-cycle with the block smoother
+    if(m_blocks.built() && m_settings.multiplicative && mask == nullptr) { // block smoother
       out.resize(R.rows(), R.cols());
       m_blocks.apply_base(R, out, m_block_damping, false);
       apply_A(out, w.w1);
@@ -621,7 +626,8 @@ public:
   /// row-major) are per column; column c is corrected with the coarse factor of
   /// workspace c when `coarse[c]` (`set_anchors(..., c)` made it).  A column gets
   /// bitwise the same value as alone; the fine and prolongation products read their
-  /// matrices once for both columns.
+  /// matrices once for both columns.  With the block smoother, a column without a coarse
+  /// factor comes back zero (the caller smooths it with point Jacobi).
   template <class ApplyAThen>
   void apply_block(const Row_block& R, Row_block& out, ApplyAThen&& apply_A_then,
                    const Row_block& inv_diag, const char* mask, const bool coarse[2])
@@ -674,19 +680,22 @@ public:
   /// smoothing steps of the V-cycle must satisfy ω λmax < 2 for the preconditioner to
   /// stay positive definite).  Returns false (and keeps point Jacobi) if a block cannot
   /// be factorised or the estimate fails.
-  bool build_block_smoother(const SpMat& L, const Sp_row_matrix& Lr, int block_size, double shift = 0.)
+  bool build_block_smoother(const SpMat& L, const Csr_view& Lrows, int block_size, double shift = 0.)
   {
 #ifdef CGAL_POINT_SET_EMD_3_TRACE_SOLVES
     const auto tb0 = std::chrono::steady_clock::now();
 #endif
-    if(!m_blocks.build(L, Lr, block_size, m_settings.parallel, shift)) {
+    m_blocks = Block_jacobi_smoother();
+    m_block_lambda = 0.;
+    if(!m_settings.multiplicative) return false; // the additive form keeps point Jacobi
+    if(!m_blocks.build(L, Lrows.ptr, Lrows.idx, Lrows.val, block_size, m_settings.parallel, shift)) {
       m_blocks = Block_jacobi_smoother();
       return false;
     }
 #ifdef CGAL_POINT_SET_EMD_3_TRACE_SOLVES
     const auto tb1 = std::chrono::steady_clock::now();
 #endif
-    const double lambda = estimate_block_lambda_max(L, Lr, shift);
+    const double lambda = estimate_block_lambda_max(L, Lrows, shift);
     if(!(lambda > 0.) || !std::isfinite(lambda)) {
       m_blocks = Block_jacobi_smoother();
       return false;
@@ -695,7 +704,7 @@ public:
     m_block_damping = std::min(m_settings.block_damping, 1.8 / lambda);
 #ifdef CGAL_POINT_SET_EMD_3_TRACE_SOLVES
     std::fprintf(stderr, "block smoother: blocks of %d, lambda_max(B^-1 A) ~ %.3f, damping %.3f; blocks %.3f s, estimate %.3f s\n",
-                 block_size, lambda, m_block_damping, std::chrono::duration<double>(tb1 - tb0).count(),
+                 m_blocks.block_size(), lambda, m_block_damping, std::chrono::duration<double>(tb1 - tb0).count(),
                  std::chrono::duration<double>(std::chrono::steady_clock::now() - tb1).count());
 #endif
     return true;
@@ -972,7 +981,7 @@ private:
   // Power iteration x ← B⁻¹Ax / ||B⁻¹Ax|| (A = LᵀL + shift I, B its anchor-free
   // blocks) from a fixed start; returns the last Rayleigh quotient xᵀAx / xᵀBx, times
   // 1.05 (the quotient approaches λmax from below).
-  double estimate_block_lambda_max(const SpMat& L, const Sp_row_matrix& Lr, double shift) const
+  double estimate_block_lambda_max(const SpMat& L, const Csr_view& Lrows, double shift) const
   {
     const Eigen::Index n = L.rows();
     if(n == 0) return 0.;
@@ -981,7 +990,7 @@ private:
     double lambda = 0.;
     for(int it = 0; it < 20; ++it) {
       x /= x.norm();
-      sparse_times_block(csr(Lr), x.data(), t.data(), 1, m_settings.parallel);
+      sparse_times_block(Lrows, x.data(), t.data(), 1, m_settings.parallel);
       sparse_times_block(transposed_csr(L), t.data(), Ax.data(), 1, m_settings.parallel);
       Ax += shift * x;
       m_blocks.multiply_blocks(x, Bx);
@@ -1025,22 +1034,24 @@ enum class Envelope_strategy
   /// Preconditioned conjugate gradient with the diagonal (Jacobi) preconditioner; no
   /// factorisation at all.  Only for small or well-anchored problems.
   PCG_jacobi,
-  /// Preconditioned conjugate gradient with a two-level preconditioner: Jacobi plus a
-  /// coarse-space correction.  The coarse space (smoothed aggregation over the kNN graph)
+  /// Preconditioned conjugate gradient with a two-level preconditioner: a V-cycle of
+  /// block-Jacobi smoothing (point Jacobi without point coordinates) and a coarse-space
+  /// correction.  The coarse space (smoothed aggregation over the kNN graph)
   /// is built once, by the first call that needs it (densely anchored calls use Jacobi,
   /// see `Envelope_solver_options::jacobi_anchor_fraction`); per call, the small coarse matrix
   /// P̂ᵀ((LᵀL)_FF + m²D)P̂ (P̂ = prolongation with anchor rows removed) is factorised.
-  /// With the linear coarse space (point coordinates given), 30-75 iterations at
-  /// tolerance 1e-8 whatever the anchor density (measured from 20 000 down to 4
-  /// anchors at 70k-166k points); with the constant one, 40 iterations for dense
-  /// anchors but up to 370 for a few anchors.  The default.
+  /// With the linear coarse space (point coordinates given) and point Jacobi, 30-75
+  /// iterations at tolerance 1e-8 whatever the anchor density (measured from 20 000
+  /// down to 4 anchors at 70k-166k points; the block smoother takes about 30 % fewer);
+  /// with the constant one, 40 iterations for dense anchors but up to 370 for a few
+  /// anchors.  The default.
   PCG_two_level
 };
 
 /// Options of `Envelope_solver`; the settings of the two-level preconditioner
 /// (`coarsening_hops`, `round_aggregates`, `prolongation_smoothing`,
-/// `multiplicative`, `jacobi_damping`, `parallel`) are inherited from
-/// `Two_level_settings`.
+/// `multiplicative`, `jacobi_damping`, `smoother_block_size`, `block_damping`,
+/// `parallel`) are inherited from `Two_level_settings`.
 struct Envelope_solver_options : Two_level_settings
 {
   Envelope_strategy strategy = Envelope_strategy::PCG_two_level;
@@ -1583,7 +1594,7 @@ private:
                                          m_ordered_points.empty() ? nullptr : &m_ordered_points);
     // blocks of consecutive points are surface patches only in the Morton order
     if(built && !m_ordered_points.empty() && m_options.smoother_block_size > 1)
-      m_two_level.build_block_smoother(m_L, m_Lr, m_options.smoother_block_size);
+      m_two_level.build_block_smoother(m_L, csr(m_Lr), m_options.smoother_block_size);
   }
 
   Locality_order m_order;     // internal order of the points (identity without points)
@@ -1862,7 +1873,7 @@ private:
                      m_two_level->set_shift(m_tau2);
     // blocks of consecutive points are surface patches only in the Morton order
     if(m_iterative_ok && !m_points.empty() && m_options.smoother_block_size > 1)
-      m_two_level->build_block_smoother(L, Sp_row_matrix(L), m_options.smoother_block_size, m_tau2);
+      m_two_level->build_block_smoother(L, transposed_csr(m_Lt), m_options.smoother_block_size, m_tau2);
   }
 
   Eigen::MatrixXd solve_block(const Row_block& B, double tolerance,
