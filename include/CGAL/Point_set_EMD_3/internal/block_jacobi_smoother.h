@@ -207,13 +207,7 @@ public:
   void solve_blocks(const Eigen::VectorXd& x, Eigen::VectorXd& y) const
   {
     y.resize(m_n);
-    const std::size_t s2 = std::size_t(m_size) * std::size_t(m_size);
-    for_each_chunk(groups(), 64, m_parallel, [&](std::size_t g0, std::size_t g1) {
-      for(std::size_t g = g0; g < g1; ++g) {
-        const Eigen::Index b = Eigen::Index(g) * m_size;
-        block_times<1>(m_inverse.data() + g * s2, x.data() + b, y.data() + b, block_rows(g), 1, 1., false);
-      }
-    });
+    apply_base(x, y, 1., false);
   }
 
 private:
