@@ -58,7 +58,7 @@ void for_each_chunk(std::size_t n, std::size_t grain, bool parallel, const Body&
 /// Point Jacobi is a weak smoother for the biharmonic operator LᵀL, whose rows have
 /// large off-diagonal entries; the blocks invert the strong couplings within a patch
 /// exactly.  Measured with the linear coarse space at 16k-70k points: 45-70 PCG
-/// iterations per envelope with point Jacobi, 30-45 with blocks of 24 points.
+/// iterations per envelope with point Jacobi, 30-48 with blocks of 24 points.
 ///
 /// The blocks of the anchor-free operator (d = 0) are factorised once (`build()`);
 /// `set_anchors()` refactorises only the blocks that contain an anchor or a point with
@@ -144,22 +144,17 @@ public:
     const Eigen::Index r = R.cols();
     CGAL_assertion(r <= 2);
     for(Eigen::Index c = 0; c < r; ++c) CGAL_assertion(!use[c] || m_column[c].ready);
-    const std::size_t ng = groups();
     const double* x = R.data();
     double* y = out.data();
-    for_each_chunk(ng, 64, m_parallel, [&](std::size_t g0, std::size_t g1) {
-      for(std::size_t g = g0; g < g1; ++g) {
-        const Eigen::Index b = Eigen::Index(g) * m_size;
-        const int s = block_rows(g);
-        const float* M[2] = {nullptr, nullptr};
+    for_each_block([&](std::size_t g, Eigen::Index b, int s) {
+      const float* M[2] = {nullptr, nullptr};
+      for(Eigen::Index c = 0; c < r; ++c)
+        if(use[c]) M[c] = inverse(int(c), g);
+      if(r == 2 && M[0] != nullptr && M[0] == M[1])
+        block_times_columns(M[0], x, y, b, s, 2, omega, add);
+      else
         for(Eigen::Index c = 0; c < r; ++c)
-          if(use[c]) M[c] = inverse(int(c), g);
-        if(r == 2 && M[0] != nullptr && M[0] == M[1])
-          block_times<2>(M[0], x + b * 2, y + b * 2, s, 2, omega, add);
-        else
-          for(Eigen::Index c = 0; c < r; ++c)
-            if(M[c] != nullptr) block_times<1>(M[c], x + b * r + c, y + b * r + c, s, int(r), omega, add);
-      }
+          if(M[c] != nullptr) block_times<1>(M[c], x + b * r + c, y + b * r + c, s, int(r), omega, add);
     });
   }
 
@@ -168,24 +163,11 @@ public:
   template <class Block>
   void apply_base(const Block& R, Block& out, double omega, bool add) const
   {
-    const Eigen::Index r = R.cols();
     const std::size_t s2 = std::size_t(m_size) * std::size_t(m_size);
     const double* x = R.data();
     double* y = out.data();
-    for_each_chunk(groups(), 64, m_parallel, [&](std::size_t g0, std::size_t g1) {
-      for(std::size_t g = g0; g < g1; ++g) {
-        const Eigen::Index b = Eigen::Index(g) * m_size;
-        const int s = block_rows(g);
-        const float* M = m_inverse.data() + g * s2;
-        switch(r) {
-        case 1: block_times<1>(M, x + b, y + b, s, 1, omega, add); break;
-        case 2: block_times<2>(M, x + b * 2, y + b * 2, s, 2, omega, add); break;
-        case 3: block_times<3>(M, x + b * 3, y + b * 3, s, 3, omega, add); break;
-        default:
-          for(Eigen::Index c = 0; c < r; ++c)
-            block_times<1>(M, x + b * r + c, y + b * r + c, s, int(r), omega, add);
-        }
-      }
+    for_each_block([&](std::size_t g, Eigen::Index b, int s) {
+      block_times_columns(m_inverse.data() + g * s2, x, y, b, s, R.cols(), omega, add);
     });
   }
 
@@ -194,12 +176,8 @@ public:
   {
     y.resize(m_n);
     const std::size_t s2 = std::size_t(m_size) * std::size_t(m_size);
-    for_each_chunk(groups(), 64, m_parallel, [&](std::size_t g0, std::size_t g1) {
-      for(std::size_t g = g0; g < g1; ++g) {
-        const Eigen::Index b = Eigen::Index(g) * m_size;
-        const int s = block_rows(g);
-        y.segment(b, s) = Eigen::Map<const Eigen::MatrixXd>(m_block.data() + g * s2, s, s) * x.segment(b, s);
-      }
+    for_each_block([&](std::size_t g, Eigen::Index b, int s) {
+      y.segment(b, s) = Eigen::Map<const Eigen::MatrixXd>(m_block.data() + g * s2, s, s) * x.segment(b, s);
     });
   }
 
@@ -220,6 +198,15 @@ private:
   };
 
   std::size_t groups() const { return std::size_t((m_n + m_size - 1) / m_size); }
+
+  // body(g, b, s) for every block g (rows [b, b + s)), in parallel chunks.
+  template <class Body>
+  void for_each_block(const Body& body) const
+  {
+    for_each_chunk(groups(), 64, m_parallel, [&](std::size_t g0, std::size_t g1) {
+      for(std::size_t g = g0; g < g1; ++g) body(g, Eigen::Index(g) * m_size, block_rows(g));
+    });
+  }
   int block_rows(std::size_t g) const
   {
     return int(std::min<Eigen::Index>(m_size, m_n - Eigen::Index(g) * m_size));
@@ -316,6 +303,20 @@ private:
         double& o = y[std::size_t(u) * std::size_t(stride) + std::size_t(c)];
         o = add ? o + omega * acc[u * R + c] : omega * acc[u * R + c];
       }
+  }
+
+  // block_times() for all r columns of the rows [b, b + s) of the row-major blocks x, y.
+  static void block_times_columns(const float* M, const double* x, double* y, Eigen::Index b, int s,
+                                  Eigen::Index r, double omega, bool add)
+  {
+    switch(r) {
+    case 1: block_times<1>(M, x + b, y + b, s, 1, omega, add); return;
+    case 2: block_times<2>(M, x + b * 2, y + b * 2, s, 2, omega, add); return;
+    case 3: block_times<3>(M, x + b * 3, y + b * 3, s, 3, omega, add); return;
+    default:
+      for(Eigen::Index c = 0; c < r; ++c)
+        block_times<1>(M, x + b * r + c, y + b * r + c, s, int(r), omega, add);
+    }
   }
 
   Eigen::Index m_n = 0;
