@@ -672,7 +672,7 @@ public:
   }
 
   /// Replaces point Jacobi in `apply_block()` and `apply()` by the block-Jacobi smoother
-  /// on blocks of `block_size` consecutive points of L (n x n; `Lr` its row-major copy),
+  /// on blocks of `block_size` consecutive points of L (n x n; `Lrows`: its rows),
   /// for the operator LᵀL + shift I (`apply_block()`: shift 0, the anchors and the
   /// diagonal per call; `apply()`: the reconstruction's τ²).  The damping is
   /// `Two_level_settings::block_damping`, lowered to 1.8 / λ̂ if needed, where λ̂ is the
