@@ -275,7 +275,7 @@ bool decompose_signal(const Neighborhood& nb, const std::vector<Vec3>& points,
   }
   result.residue = r;
 #ifdef CGAL_POINT_SET_EMD_3_TRACE_SOLVES
-  std::fprintf(stderr, "P products %.3f s, coarse solves %.3f s, block smoothing %.3f s, nnz(P) %ld\n", solver.two_level().trace_p(), solver.two_level().trace_c(), solver.two_level().trace_s(), long(solver.two_level().prolongation().nonZeros()));
+  std::fprintf(stderr, "P products %.3f s, coarse solves %.3f s, nnz(P) %ld\n", solver.two_level().trace_p(), solver.two_level().trace_c(), long(solver.two_level().prolongation().nonZeros()));
 #endif
   progress.enter_stage(from, to);
   return progress.report(1.0); // also when the decomposition stopped early

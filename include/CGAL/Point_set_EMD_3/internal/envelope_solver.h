@@ -594,31 +594,30 @@ public:
              const char* mask, int slot = 0)
   {
     Workspace& w = m_work[slot];
-    if(m_blocks.built() && m_settings.multiplicative && mask == nullptr) { // block smoother
-      out.resize(R.rows(), R.cols());
-      m_blocks.apply_base(R, out, m_block_damping, false);
-      apply_A(out, w.w1);
-      w.w2 = R - w.w1;
-      coarse_correct(w.w2, out, mask, w);
-      apply_A(out, w.w1);
-      w.w2 = R - w.w1;
-      m_blocks.apply_base(w.w2, out, m_block_damping, true);
-      return;
-    }
     const double om = m_settings.jacobi_damping;
     if(!m_settings.multiplicative) {
       out.noalias() = (om * inv_diag).asDiagonal() * R;
       coarse_correct(R, out, mask, w);
       return;
     }
-    // symmetric V-cycle: pre-smooth, coarse correction, post-smooth
-    out.noalias() = (om * inv_diag).asDiagonal() * R;
+    // symmetric V-cycle: pre-smooth, coarse correction, post-smooth (the blocks exist
+    // only for the multiplicative form)
+    const bool blocks = m_blocks.built() && mask == nullptr;
+    if(blocks) {
+      out.resize(R.rows(), R.cols());
+      m_blocks.apply_base(R, out, m_block_damping, false);
+    } else {
+      out.noalias() = (om * inv_diag).asDiagonal() * R;
+    }
     apply_A(out, w.w1);
     w.w2 = R - w.w1;
     coarse_correct(w.w2, out, mask, w);
     apply_A(out, w.w1);
     w.w2 = R - w.w1;
-    out.noalias() += (om * inv_diag).asDiagonal() * w.w2;
+    if(blocks)
+      m_blocks.apply_base(w.w2, out, m_block_damping, true);
+    else
+      out.noalias() += (om * inv_diag).asDiagonal() * w.w2;
   }
 
   /// `apply()` for one or two systems at once, one per column of R (n x r, r <= 2): the
@@ -633,42 +632,33 @@ public:
                    const Row_block& inv_diag, const char* mask, const bool coarse[2])
   {
     Workspace& w = m_work[0];
-    if(m_blocks.built() && m_settings.multiplicative) {
-      // the same V-cycle with the block smoother B: out = ωB⁻¹R, coarse correction of
-      // R − A out, out += ωB⁻¹(R − A out); columns without a coarse factor are zero
-      // (the caller smooths them with point Jacobi)
+    const double om = m_settings.jacobi_damping;
+    // pre-smoothing: ωB⁻¹R with the blocks (which exist only for the multiplicative
+    // form; columns without a coarse factor are zero, the caller smooths them with
+    // point Jacobi), else ωD⁻¹R
+    const bool blocks = m_blocks.built();
+    if(blocks) {
       out.resize(R.rows(), R.cols());
       for(Eigen::Index c = 0; c < R.cols(); ++c)
         if(!coarse[c]) out.col(c).setZero();
-#ifdef CGAL_POINT_SET_EMD_3_TRACE_SOLVES
-      auto t0 = std::chrono::steady_clock::now();
-#endif
       m_blocks.apply(R, out, m_block_damping, false, coarse);
-#ifdef CGAL_POINT_SET_EMD_3_TRACE_SOLVES
-      auto t1 = std::chrono::steady_clock::now();
-#endif
-      apply_A_then(out, w.w2, Residual{R.data()});
-      coarse_correct_pair(w.w2, out, mask, coarse);
-      apply_A_then(out, w.w2, Residual{R.data()});
-#ifdef CGAL_POINT_SET_EMD_3_TRACE_SOLVES
-      auto t2 = std::chrono::steady_clock::now();
-#endif
-      m_blocks.apply(w.w2, out, m_block_damping, true, coarse);
-#ifdef CGAL_POINT_SET_EMD_3_TRACE_SOLVES
-      w.trace_s += std::chrono::duration<double>(t1 - t0 + std::chrono::steady_clock::now() - t2).count();
-#endif
-      return;
+    } else {
+      out.noalias() = (om * inv_diag).cwiseProduct(R);
     }
-    const double om = m_settings.jacobi_damping;
-    out.noalias() = (om * inv_diag).cwiseProduct(R);
     if(!m_settings.multiplicative) {
       coarse_correct_pair(R, out, mask, coarse);
       return;
     }
     apply_A_then(out, w.w2, Residual{R.data()});                          // R − A out
     coarse_correct_pair(w.w2, out, mask, coarse);
-    apply_A_then(out, w.w2, Jacobi_step{out.data(), inv_diag.data(), om, R.data()}); // post-smoothing
-    out.swap(w.w2);
+    // post-smoothing
+    if(blocks) {
+      apply_A_then(out, w.w2, Residual{R.data()});
+      m_blocks.apply(w.w2, out, m_block_damping, true, coarse);
+    } else {
+      apply_A_then(out, w.w2, Jacobi_step{out.data(), inv_diag.data(), om, R.data()});
+      out.swap(w.w2);
+    }
   }
 
   /// Replaces point Jacobi in `apply_block()` and `apply()` by the block-Jacobi smoother
@@ -729,7 +719,7 @@ private:
     Row_block w1, w2, w3, wc;
     Eigen::MatrixXd bc, xc;
 #ifdef CGAL_POINT_SET_EMD_3_TRACE_SOLVES
-    double trace_p = 0, trace_c = 0, trace_s = 0;
+    double trace_p = 0, trace_c = 0;
 #endif
   };
 
@@ -804,7 +794,6 @@ public:
   // seconds in the prolongation products, coarse solves
   double trace_p() const { return m_work[0].trace_p + m_work[1].trace_p; }
   double trace_c() const { return m_work[0].trace_c + m_work[1].trace_c; }
-  double trace_s() const { return m_work[0].trace_s; }
 private:
 #endif
 
