@@ -408,8 +408,70 @@ static void test_smoothing_invariance_and_tags()
 #endif
 }
 
+// The Ritz values that the PCG coefficients give (`lanczos_ritz_values()`, the
+// preconditioner diagnostic of the trace build) against the eigenvalues of M⁻¹A from a
+// dense eigensolver: Jacobi-preconditioned CG on a small SPD matrix with spread
+// eigenvalues, two columns, 2n steps (the extreme Ritz values have converged to the
+// extreme eigenvalues; n steps are not enough in floating point), then 8 steps (they
+// bound the spectrum from inside).
+static void test_lanczos_ritz_values()
+{
+  std::cout << "Ritz values of the PCG coefficients against a dense eigensolver" << std::endl;
+  const Eigen::Index n = 24;
+  std::vector<Eigen::Triplet<double>> tr;
+  for (Eigen::Index i = 0; i < n; ++i) {
+    tr.emplace_back(i, i, std::pow(10.0, 3.0 * double((i * 7) % n) / double(n - 1)));
+    if (i + 1 < n) {
+      tr.emplace_back(i, i + 1, -0.3);
+      tr.emplace_back(i + 1, i, -0.3);
+    }
+  }
+  Eigen::SparseMatrix<double> A(n, n);
+  A.setFromTriplets(tr.begin(), tr.end());
+  const Eigen::VectorXd d = (A.diagonal().array() + 1.0).matrix(); // Jacobi of A + I: not exact
+  auto apply_A = [&](const EI::Row_block& X, EI::Row_block& Y) { Y = A * X; };
+  auto apply_P = [&](const EI::Row_block& R, EI::Row_block& Z, const std::vector<char>&) {
+    Z = d.cwiseInverse().asDiagonal() * R;
+  };
+  EI::Row_block B(n, 2);
+  for (Eigen::Index i = 0; i < n; ++i) {
+    B(i, 0) = 1.0 + 0.5 * std::cos(0.3 * double(i));
+    B(i, 1) = 1.0 + 0.5 * std::sin(0.11 * double(i * i));
+  }
+  // M⁻¹A is similar to D^-1/2 A D^-1/2
+  const Eigen::VectorXd s = d.cwiseSqrt().cwiseInverse();
+  const Eigen::MatrixXd S = s.asDiagonal() * Eigen::MatrixXd(A) * s.asDiagonal();
+  const Eigen::VectorXd lambda = Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd>(S).eigenvalues();
+  for (const bool to_convergence : {true, false}) { // 2n steps, then 8
+    EI::Row_block X = EI::Row_block::Zero(n, 2);
+    const EI::Block_PCG_report rep =
+      EI::block_conjugate_gradient(apply_A, apply_P, B, X, 0., to_convergence ? int(2 * n) : 8);
+    for (std::size_t c = 0; c < 2; ++c) {
+      const Eigen::VectorXd ritz = EI::lanczos_ritz_values(rep.lanczos_alpha[c], rep.lanczos_beta[c]);
+      const Eigen::Index steps = rep.column_iterations[c];
+      const std::string what = "column " + std::to_string(c) + ", " + std::to_string(steps) + " steps";
+      if (!check(ritz.size() == steps && steps == (to_convergence ? 2 * n : 8),
+                 what + ": one Ritz value per step", double(ritz.size())))
+        continue;
+      if (to_convergence) {
+        // (rounding makes the Lanczos vectors lose orthogonality once a Ritz value has
+        // converged, so the interior ones are not all found; the extreme ones are)
+        const double err = std::max(std::abs(ritz[0] - lambda[0]) / lambda[0],
+                                    std::abs(ritz[steps - 1] - lambda[n - 1]) / lambda[n - 1]);
+        check(err < 1e-8, what + ": extreme Ritz values vs extreme eigenvalues (max rel.)", err);
+      } else {
+        check(ritz[0] >= lambda[0] * (1 - 1e-9) && ritz[steps - 1] <= lambda[n - 1] * (1 + 1e-9) &&
+                ritz[steps - 1] / ritz[0] > 0.5 * lambda[n - 1] / lambda[0],
+              what + ": extreme Ritz values inside the spectrum and near its ends (ratio / condition number)",
+              (ritz[steps - 1] / ritz[0]) / (lambda[n - 1] / lambda[0]));
+      }
+    }
+  }
+}
+
 int main()
 {
+  test_lanczos_ritz_values();
   test_envelope_and_reconstruction_accuracy();
   test_solvers_with_coordinates();
   test_block_smoother();

@@ -230,7 +230,32 @@ struct Block_PCG_report : PCG_report
   std::vector<int> column_iterations;
   std::vector<double> column_residuals; ///< ||b_c − A x_c|| / ||b_c|| (recursive residual)
   std::vector<char> column_converged;
+  /// Per column, the CG coefficients α_j = (r_j, z_j) / (p_j, A p_j) and
+  /// β_j = (r_{j+1}, z_{j+1}) / (r_j, z_j): the Lanczos process of M⁻¹A
+  /// (`lanczos_ritz_values()`).
+  std::vector<std::vector<double>> lanczos_alpha, lanczos_beta;
 };
+
+/// The Ritz values (ascending) of the preconditioned operator M⁻¹A after the PCG steps
+/// of one column of a `Block_PCG_report`: the eigenvalues of the Lanczos tridiagonal
+/// matrix T_jj = 1/α_j + β_{j-1}/α_{j-1}, T_{j,j+1} = √β_j / α_j.  Its extreme values
+/// converge first to those of M⁻¹A; their ratio estimates the condition number that
+/// sets the iteration count (a diagnostic of the preconditioner; empty when fewer
+/// than two steps were made).
+inline Eigen::VectorXd lanczos_ritz_values(const std::vector<double>& alpha, const std::vector<double>& beta)
+{
+  const Eigen::Index m = Eigen::Index(std::min(alpha.size(), beta.size() + 1));
+  if(m < 2)
+    return Eigen::VectorXd();
+  Eigen::VectorXd diag(m), off(m - 1);
+  for(Eigen::Index j = 0; j < m; ++j)
+    diag[j] = 1. / alpha[std::size_t(j)] + (j > 0 ? beta[std::size_t(j - 1)] / alpha[std::size_t(j - 1)] : 0.);
+  for(Eigen::Index j = 0; j + 1 < m; ++j)
+    off[j] = std::sqrt(beta[std::size_t(j)]) / alpha[std::size_t(j)];
+  Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> es;
+  es.computeFromTridiagonal(diag, off, Eigen::EigenvaluesOnly);
+  return es.info() == Eigen::Success ? Eigen::VectorXd(es.eigenvalues()) : Eigen::VectorXd();
+}
 
 // The dot products of the columns of A and B that `active` selects, each as `column_dot()`.
 inline void column_dots(const Row_block& A, const Row_block& B, const std::vector<char>& active,
@@ -295,6 +320,8 @@ Block_PCG_report block_conjugate_gradient(ApplyA&& apply_A, ApplyP&& apply_P, co
   std::vector<double> bn(nr), rn(nr), rz(nr), dots;
   std::vector<char> done(nr, 0), active(nr, 0);
   rep.column_iterations.assign(nr, 0);
+  rep.lanczos_alpha.assign(nr, {});
+  rep.lanczos_beta.assign(nr, {});
   Row_block R(n, r), Z(n, r), P(n, r), Q(n, r);
   apply_A(X, Q);
   R = B - Q;
@@ -324,6 +351,7 @@ Block_PCG_report block_conjugate_gradient(ApplyA&& apply_A, ApplyP&& apply_P, co
           R.col(Eigen::Index(c)).setZero(); P.col(Eigen::Index(c)).setZero();
           continue;
         }
+        rep.lanczos_alpha[c].push_back(rz[c] / dots[c]);
         rn[c] = std::sqrt(cg_update_column(X, R, P, Q, Eigen::Index(c), rz[c] / dots[c]));
         rep.column_iterations[c] = it + 1;
         if(rn[c] <= tolerances[c] * bn[c]) {
@@ -337,6 +365,7 @@ Block_PCG_report block_conjugate_gradient(ApplyA&& apply_A, ApplyP&& apply_P, co
       column_dots(R, Z, active, dots);
       for(std::size_t c = 0; c < nr; ++c) {
         if(!active[c]) continue;
+        rep.lanczos_beta[c].push_back(dots[c] / rz[c]);
         cg_direction_column(P, Z, Eigen::Index(c), dots[c] / rz[c]);
         rz[c] = dots[c];
       }
@@ -1546,6 +1575,15 @@ private:
     const Block_PCG_report rep = block_conjugate_gradient(apply_A, apply_P, rhs, x, tol,
                                                           m_options.max_iterations);
     const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_iter).count();
+#ifdef CGAL_POINT_SET_EMD_3_TRACE_SOLVES
+    for(std::size_t c = 0; c < std::size_t(r); ++c) {
+      const Eigen::VectorXd ritz = lanczos_ritz_values(rep.lanczos_alpha[c], rep.lanczos_beta[c]);
+      if(ritz.size() < 4) continue;
+      std::fprintf(stderr, "ritz values of M^-1 A, column %zu (%s, %ld steps): %.4g %.4g %.4g %.4g ... %.4g; ratio %.3g\n",
+                   c, coarse[c] ? "two-level" : "Jacobi", long(ritz.size()), ritz[0], ritz[1], ritz[2], ritz[3],
+                   ritz[ritz.size() - 1], ritz[ritz.size() - 1] / ritz[0]);
+    }
+#endif
     std::vector<Eigen::VectorXd> g(static_cast<std::size_t>(r));
     for(Eigen::Index c = 0; c < r; ++c) {
       const std::size_t cc = std::size_t(c);
