@@ -241,7 +241,7 @@ struct Block_PCG_report : PCG_report
 /// matrix T_jj = 1/α_j + β_{j-1}/α_{j-1}, T_{j,j+1} = √β_j / α_j.  Its extreme values
 /// converge first to those of M⁻¹A; their ratio estimates the condition number that
 /// sets the iteration count (a diagnostic of the preconditioner; empty when fewer
-/// than two steps were made).
+/// than two steps were made or a coefficient is not finite).
 inline Eigen::VectorXd lanczos_ritz_values(const std::vector<double>& alpha, const std::vector<double>& beta)
 {
   const Eigen::Index m = Eigen::Index(std::min(alpha.size(), beta.size() + 1));
@@ -252,6 +252,8 @@ inline Eigen::VectorXd lanczos_ritz_values(const std::vector<double>& alpha, con
     diag[j] = 1. / alpha[std::size_t(j)] + (j > 0 ? beta[std::size_t(j - 1)] / alpha[std::size_t(j - 1)] : 0.);
   for(Eigen::Index j = 0; j + 1 < m; ++j)
     off[j] = std::sqrt(beta[std::size_t(j)]) / alpha[std::size_t(j)];
+  if(!diag.allFinite() || !off.allFinite()) // a breakdown (α = 0): no estimate
+    return Eigen::VectorXd();
   Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> es;
   es.computeFromTridiagonal(diag, off, Eigen::EigenvaluesOnly);
   return es.info() == Eigen::Success ? Eigen::VectorXd(es.eigenvalues()) : Eigen::VectorXd();
