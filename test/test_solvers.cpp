@@ -428,7 +428,7 @@ static void test_lanczos_ritz_values()
   }
   Eigen::SparseMatrix<double> A(n, n);
   A.setFromTriplets(tr.begin(), tr.end());
-  const Eigen::VectorXd d = (A.diagonal().array() + 1.0).matrix(); // Jacobi of A + I: not exact
+  const Eigen::VectorXd d = (A.diagonal().array() + 1.0).matrix(); // a diagonal preconditioner, not A's own diagonal
   auto apply_A = [&](const EI::Row_block& X, EI::Row_block& Y) { Y = A * X; };
   auto apply_P = [&](const EI::Row_block& R, EI::Row_block& Z, const std::vector<char>&) {
     Z = d.cwiseInverse().asDiagonal() * R;
@@ -442,18 +442,18 @@ static void test_lanczos_ritz_values()
   const Eigen::VectorXd s = d.cwiseSqrt().cwiseInverse();
   const Eigen::MatrixXd S = s.asDiagonal() * Eigen::MatrixXd(A) * s.asDiagonal();
   const Eigen::VectorXd lambda = Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd>(S).eigenvalues();
-  for (const bool to_convergence : {true, false}) { // 2n steps, then 8
+  for (const bool long_run : {true, false}) { // 2n steps, then 8
     EI::Row_block X = EI::Row_block::Zero(n, 2);
     const EI::Block_PCG_report rep =
-      EI::block_conjugate_gradient(apply_A, apply_P, B, X, 0., to_convergence ? int(2 * n) : 8);
+      EI::block_conjugate_gradient(apply_A, apply_P, B, X, 0., long_run ? int(2 * n) : 8);
     for (std::size_t c = 0; c < 2; ++c) {
       const Eigen::VectorXd ritz = EI::lanczos_ritz_values(rep.lanczos_alpha[c], rep.lanczos_beta[c]);
       const Eigen::Index steps = rep.column_iterations[c];
       const std::string what = "column " + std::to_string(c) + ", " + std::to_string(steps) + " steps";
-      if (!check(ritz.size() == steps && steps == (to_convergence ? 2 * n : 8),
+      if (!check(ritz.size() == steps && steps == (long_run ? 2 * n : 8),
                  what + ": one Ritz value per step", double(ritz.size())))
         continue;
-      if (to_convergence) {
+      if (long_run) {
         // (rounding makes the Lanczos vectors lose orthogonality once a Ritz value has
         // converged, so the interior ones are not all found; the extreme ones are)
         const double err = std::max(std::abs(ritz[0] - lambda[0]) / lambda[0],
