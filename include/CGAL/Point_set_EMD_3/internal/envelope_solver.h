@@ -353,8 +353,9 @@ Block_PCG_report block_conjugate_gradient(ApplyA&& apply_A, ApplyP&& apply_P, co
           R.col(Eigen::Index(c)).setZero(); P.col(Eigen::Index(c)).setZero();
           continue;
         }
-        rep.lanczos_alpha[c].push_back(rz[c] / dots[c]);
-        rn[c] = std::sqrt(cg_update_column(X, R, P, Q, Eigen::Index(c), rz[c] / dots[c]));
+        const double alpha = rz[c] / dots[c];
+        rep.lanczos_alpha[c].push_back(alpha);
+        rn[c] = std::sqrt(cg_update_column(X, R, P, Q, Eigen::Index(c), alpha));
         rep.column_iterations[c] = it + 1;
         if(rn[c] <= tolerances[c] * bn[c]) {
           done[c] = 1; ++n_done;
@@ -367,8 +368,9 @@ Block_PCG_report block_conjugate_gradient(ApplyA&& apply_A, ApplyP&& apply_P, co
       column_dots(R, Z, active, dots);
       for(std::size_t c = 0; c < nr; ++c) {
         if(!active[c]) continue;
-        rep.lanczos_beta[c].push_back(dots[c] / rz[c]);
-        cg_direction_column(P, Z, Eigen::Index(c), dots[c] / rz[c]);
+        const double beta = dots[c] / rz[c];
+        rep.lanczos_beta[c].push_back(beta);
+        cg_direction_column(P, Z, Eigen::Index(c), beta);
         rz[c] = dots[c];
       }
     }
@@ -1582,7 +1584,7 @@ private:
       const Eigen::VectorXd ritz = lanczos_ritz_values(rep.lanczos_alpha[c], rep.lanczos_beta[c]);
       if(ritz.size() < 4) continue;
       std::fprintf(stderr, "ritz values of M^-1 A, column %zu (%s, %ld steps): %.4g %.4g %.4g %.4g ... %.4g; ratio %.3g\n",
-                   c, coarse[c] ? "two-level" : "Jacobi", long(ritz.size()), ritz[0], ritz[1], ritz[2], ritz[3],
+                   c, coarse[c] ? "two-level" : "no coarse space", long(ritz.size()), ritz[0], ritz[1], ritz[2], ritz[3],
                    ritz[ritz.size() - 1], ritz[ritz.size() - 1] / ritz[0]);
     }
 #endif
