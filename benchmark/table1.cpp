@@ -11,9 +11,12 @@
 // face, sampled uniformly at random by area, with isotropic Gaussian noise of
 // 0.25 × spacing (spacing h = the expected mean nearest-neighbour distance of the
 // sampling, 0.5 sqrt(area / n)). All algorithms use CGAL::Parallel_tag.
-// OPENBLAS_NUM_THREADS is set to 1 (the program re-executes itself if it is unset).
+// The BLAS runs with the environment's settings, as in a user's program (OpenBLAS: one
+// thread per core unless OPENBLAS_NUM_THREADS says otherwise); the decomposition
+// limits OpenBLAS to one thread itself (internal/blas_threads.h).
 
 #include <CGAL/Point_set_EMD_3/Point_set_mode_decomposition.h>
+#include <CGAL/Point_set_EMD_3/internal/blas_threads.h>
 #include <CGAL/compute_structure_measure.h>
 #include <CGAL/emd_smooth_point_set.h>
 #include <CGAL/point_set_laplacian_matrix.h>
@@ -579,12 +582,6 @@ static int scaling_main(int runs, int large_runs, std::vector<long> sizes, long 
 
 int main(int argc, char** argv)
 {
-  // OpenBLAS reads its thread count when it is loaded: set it, then re-execute.
-  if (!std::getenv("OPENBLAS_NUM_THREADS")) {
-    setenv("OPENBLAS_NUM_THREADS", "1", 1);
-    execv("/proc/self/exe", argv);
-    std::perror("execv (continuing with the default OpenBLAS threads)");
-  }
   std::setvbuf(stdout, nullptr, _IOLBF, 0);
   int runs = 3, large_runs = 1;
   bool scaling = false, bilateral = true;
@@ -606,8 +603,9 @@ int main(int argc, char** argv)
       return arg == "--help" || arg == "-h" ? 0 : 1;
     }
   }
-  std::printf("OPENBLAS_NUM_THREADS=%s, hardware threads %ld\n", std::getenv("OPENBLAS_NUM_THREADS"),
-              sysconf(_SC_NPROCESSORS_ONLN));
+  const char* obt = std::getenv("OPENBLAS_NUM_THREADS");
+  std::printf("OPENBLAS_NUM_THREADS=%s, OpenBLAS threads %d (0: OpenBLAS not loaded), hardware threads %ld\n",
+              obt ? obt : "(unset)", EMD::internal::openblas_threads(), sysconf(_SC_NPROCESSORS_ONLN));
   for (const std::string& lib : loaded_blas())
     std::printf("loaded: %s\n", lib.c_str());
   return scaling ? scaling_main(runs, large_runs, sizes, max_points) : table1_main(runs, rows, max_points, bilateral);

@@ -6,6 +6,8 @@
 //   documented tolerance: relative 2-norm difference <= 1e-6 at solver tolerance 1e-8,
 //   <= 1e-4 at the decomposition's default tolerance (1e-6), with and without point
 //   coordinates (Morton order, linear coarse space), with dense and sparse anchors;
+// - OpenBLAS runs with one thread during a decomposition, and gets its count back after
+//   it, also after a cancellation;
 // - reconstruction (Eq. 12) by warm-started PCG (two-level, or Jacobi for a large τ)
 //   against the factorised solve,
 //   documented tolerance: relative difference <= 1e-6, and a displacement
@@ -14,6 +16,7 @@
 #include "EMD_test_util.h"
 
 #include <CGAL/Point_set_EMD_3/Point_set_mode_decomposition.h>
+#include <CGAL/Point_set_EMD_3/internal/blas_threads.h>
 #include <CGAL/Point_set_EMD_3/internal/decomposition.h>
 #include <CGAL/Point_set_EMD_3/internal/envelope_solver.h>
 #include <CGAL/emd_smooth_point_set.h>
@@ -408,6 +411,58 @@ static void test_smoothing_invariance_and_tags()
 #endif
 }
 
+// The decomposition limits OpenBLAS to one thread (its small coarse factorisations and
+// solves run in pairs; with two OpenBLAS threads the 10-IMF rows of benchmark/table1
+// took twice as long) and restores the count afterwards, also when cancelled. The
+// count is read from the progress callback, which runs in the calling thread between
+// the IMF levels.
+static void test_blas_threads_during_decomposition()
+{
+  std::cout << "OpenBLAS threads during and after a decomposition" << std::endl;
+  const int initial = EI::openblas_threads();
+  if (initial == 0 || !EI::set_openblas_threads(2) || EI::openblas_threads() != 2) {
+    std::cout << "    skipped: OpenBLAS is not the BLAS of this process (threads " << initial
+              << "), or cannot run two threads" << std::endl;
+    if (initial > 0) EI::set_openblas_threads(initial);
+    return;
+  }
+  std::vector<Point_with_normal> pwn = sample_torus(1.0, 0.4, 0.04);
+  add_gaussian_noise(pwn, 0.005, 5);
+  Indexed_cloud c(pwn);
+  for (int cancel = 0; cancel < 2; ++cancel) {
+    int lowest = 1 << 20, highest = 0, levels = 0;
+    const std::function<bool(double)> cb = [&](double p) {
+      if (p > 0.4 + 1e-9) { // inside the decomposition stage
+        lowest = std::min(lowest, EI::openblas_threads());
+        highest = std::max(highest, EI::openblas_threads());
+        ++levels;
+      }
+      return !(cancel && levels == 2);
+    };
+#ifdef CGAL_LINKED_WITH_TBB
+    EMD::Point_set_mode_decomposition<CGAL::Parallel_tag> d;
+#else
+    EMD::Point_set_mode_decomposition<CGAL::Sequential_tag> d;
+#endif
+    const bool done = d.compute(c.indices, k, EMD::parameters::number_of_imfs(
+      3, CGAL::parameters::point_map(c.point_map()).callback(cb)));
+    const std::string what = cancel ? "cancelled decomposition" : "decomposition";
+    check(done == !cancel && levels >= 2, what + ": ran (callbacks in the decomposition stage)", levels);
+    check(lowest == 1 && highest == 1, what + ": one OpenBLAS thread during it", highest);
+    check(EI::openblas_threads() == 2, what + ": two OpenBLAS threads again after it",
+          EI::openblas_threads());
+  }
+  {
+    const EI::Single_threaded_blas_scope outer;
+    {
+      const EI::Single_threaded_blas_scope inner;
+    }
+    check(EI::openblas_threads() == 1, "nested scopes: one thread until the outer one ends");
+  }
+  check(EI::openblas_threads() == 2, "nested scopes: two threads after them");
+  EI::set_openblas_threads(initial);
+}
+
 // The Ritz values that the PCG coefficients give (`lanczos_ritz_values()`, the
 // preconditioner diagnostic of the trace build) against the eigenvalues of M⁻¹A from a
 // dense eigensolver: Jacobi-preconditioned CG on a small SPD matrix with spread
@@ -476,5 +531,6 @@ int main()
   test_solvers_with_coordinates();
   test_block_smoother();
   test_smoothing_invariance_and_tags();
+  test_blas_threads_during_decomposition();
   return finish("test_solvers");
 }

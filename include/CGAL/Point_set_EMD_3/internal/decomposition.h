@@ -9,6 +9,7 @@
 
 #include <CGAL/Point_set_EMD_3/exceptions.h>
 #include <CGAL/Point_set_EMD_3/parameters.h>
+#include <CGAL/Point_set_EMD_3/internal/blas_threads.h>
 #include <CGAL/Point_set_EMD_3/internal/concurrency.h>
 #include <CGAL/Point_set_EMD_3/internal/envelope_solver.h>
 #include <CGAL/Point_set_EMD_3/internal/point_cloud.h>
@@ -190,7 +191,8 @@ struct Decomposition_result
 /// Runs Algorithm 1 or 2. `L_envelope` is the Laplacian of the envelopes (the
 /// isotropic one for Algorithm 1, the feature-aware one of Eq. 17 for Algorithm 2).
 /// `mu_scale` turns the scale-free μ into the weight of Eq. 18 (the mean |L_ii|).
-/// Returns false if cancelled.
+/// Returns false if cancelled. OpenBLAS runs with one thread meanwhile
+/// (`Single_threaded_blas_scope`, see blas_threads.h).
 template <typename ConcurrencyTag>
 bool decompose_signal(const Neighborhood& nb, const std::vector<Vec3>& points,
                       const Eigen::SparseMatrix<double>& L_envelope,
@@ -199,6 +201,7 @@ bool decompose_signal(const Neighborhood& nb, const std::vector<Vec3>& points,
                              double mu_scale, Decomposition_result& result, Progress& progress,
                              double from, double to)
 {
+  const Single_threaded_blas_scope one_blas_thread; // the coarse factorisations and solves are small and run in pairs
   Envelope_solver_options options;
   options.tolerance = settings.solver_tolerance;
   options.parallel = is_parallel<ConcurrencyTag>;
