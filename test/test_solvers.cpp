@@ -22,6 +22,8 @@
 #include <CGAL/emd_smooth_point_set.h>
 #include <CGAL/point_set_laplacian_matrix.h>
 
+#include <Eigen/SparseCholesky>
+
 using namespace EMD_test;
 namespace EMD = CGAL::Point_set_EMD_3;
 namespace EI = CGAL::Point_set_EMD_3::internal;
@@ -463,6 +465,61 @@ static void test_blas_threads_during_decomposition()
   EI::set_openblas_threads(initial);
 }
 
+// block_conjugate_gradient() over several row chunks (`cg_row_chunk`): with its vector
+// operations in parallel or not, and for a column alone or in a pair, every iterate is
+// bitwise the same (fixed chunks, per-chunk sums added in chunk order); and it solves
+// the system (against Eigen's sparse Cholesky). A 1-D biharmonic-like SPD matrix of
+// 2.6 chunks.
+static void test_block_cg_chunked_reductions()
+{
+  std::cout << "Block CG over several row chunks: parallel / sequential, pair / single" << std::endl;
+  const Eigen::Index n = EI::cg_row_chunk * 2 + EI::cg_row_chunk * 3 / 5;
+  std::vector<Eigen::Triplet<double>> tr;
+  for (Eigen::Index i = 0; i < n; ++i) {
+    tr.emplace_back(i, i, 6.02 + 0.01 * double(i % 7)); // eigenvalues in [0.02, 16.1]
+    for (Eigen::Index o : {1, 2}) {
+      const double v = (o == 1) ? -4.0 : 1.0;
+      if (i + o < n) {
+        tr.emplace_back(i, i + o, v);
+        tr.emplace_back(i + o, i, v);
+      }
+    }
+  }
+  Eigen::SparseMatrix<double> A(n, n);
+  A.setFromTriplets(tr.begin(), tr.end());
+  auto apply_A = [&](const EI::Row_block& X, EI::Row_block& Y) { Y = A * X; };
+  const Eigen::VectorXd d = A.diagonal();
+  auto apply_P = [&](const EI::Row_block& R, EI::Row_block& Z, const std::vector<char>&) {
+    Z = d.cwiseInverse().asDiagonal() * R;
+  };
+  EI::Row_block B(n, 2);
+  for (Eigen::Index i = 0; i < n; ++i) {
+    B(i, 0) = std::cos(0.001 * double(i));
+    B(i, 1) = 1.0 + 0.5 * std::sin(0.011 * double(i));
+  }
+  const int max_it = 300; // not converged at 1e-10: many steps of every reduction
+  auto run = [&](const EI::Row_block& rhs, bool parallel, EI::Block_PCG_report& rep) {
+    EI::Row_block X = EI::Row_block::Zero(n, rhs.cols());
+    rep = EI::block_conjugate_gradient(apply_A, apply_P, rhs, X, 1e-10, max_it, parallel);
+    return X;
+  };
+  EI::Block_PCG_report rs, rp, r0, r1;
+  const EI::Row_block Xs = run(B, false, rs), Xp = run(B, true, rp);
+  const EI::Row_block X0 = run(B.col(0), true, r0), X1 = run(B.col(1), false, r1);
+  check((Xs - Xp).cwiseAbs().maxCoeff() == 0. && rs.lanczos_alpha == rp.lanczos_alpha,
+        "parallel and sequential vector operations: bitwise the same iterates and coefficients");
+  check((Xs.col(0) - X0).cwiseAbs().maxCoeff() == 0. && (Xs.col(1) - X1).cwiseAbs().maxCoeff() == 0. &&
+          rs.lanczos_alpha[0] == r0.lanczos_alpha[0] && rs.lanczos_alpha[1] == r1.lanczos_alpha[0],
+        "a column in a pair: bitwise the one-column iterates and coefficients");
+  // the same CG, run to convergence, against a direct solve
+  EI::Row_block X = EI::Row_block::Zero(n, 2);
+  const EI::Block_PCG_report rc = EI::block_conjugate_gradient(apply_A, apply_P, B, X, 1e-10, 20000, true);
+  Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>> ldlt(A);
+  const Eigen::MatrixXd exact = ldlt.solve(Eigen::MatrixXd(B));
+  const double err = (Eigen::MatrixXd(X) - exact).norm() / exact.norm();
+  check(rc.converged && err < 1e-6, "converged to 1e-10: relative difference to the direct solve", err);
+}
+
 // The Ritz values that the PCG coefficients give (`lanczos_ritz_values()`, the
 // preconditioner diagnostic of the trace build) against the eigenvalues of M⁻¹A from a
 // dense eigensolver: Jacobi-preconditioned CG on a small SPD matrix with spread
@@ -527,6 +584,7 @@ static void test_lanczos_ritz_values()
 int main()
 {
   test_lanczos_ritz_values();
+  test_block_cg_chunked_reductions();
   test_envelope_and_reconstruction_accuracy();
   test_solvers_with_coordinates();
   test_block_smoother();

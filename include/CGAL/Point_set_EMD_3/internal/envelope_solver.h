@@ -157,8 +157,10 @@ void sparse_times_block_then(const Csr_view& M, const double* X, double* Y, Eige
     }
   };
 #ifdef CGAL_LINKED_WITH_TBB
-  if(parallel && n >= 8192) {
-    tbb::parallel_for(tbb::blocked_range<Eigen::Index>(0, n, 2048),
+  // in parallel when long, or short with long rows (Pᵀ: a few thousand coarse rows of
+  // some 30 entries each)
+  if(parallel && (n >= 8192 || (n >= 1024 && Eigen::Index(M.ptr[n]) >= 65536))) {
+    tbb::parallel_for(tbb::blocked_range<Eigen::Index>(0, n, n >= 8192 ? 2048 : 512),
                       [&](const tbb::blocked_range<Eigen::Index>& R) { rows(R.begin(), R.end()); });
     return;
   }
@@ -202,20 +204,58 @@ inline void sparse_times_block(const Sp_row_matrix& M, const Row_block& X, Row_b
   sparse_times_block(csr(M), X, Y, parallel, diag, mask, V, per_column);
 }
 
-/// Σ_i A(i, a) B(i, b) in four partial sums (rows i mod 4), whatever the number of
-/// columns, so that a column of an n x r block gives bitwise the same value as the same
-/// data in an n x 1 block (Eigen's vectorised dot product depends on the layout).
+/// The vector operations of `block_conjugate_gradient()` run over fixed chunks of this
+/// many rows, in parallel when asked; a dot product is the sum, in chunk order, of
+/// per-chunk sums (each in four partial sums over the rows i mod 4). The chunks do not
+/// depend on the number of threads or of columns, so neither do the results: a column
+/// of an n x r block gives bitwise the value of the same data in an n x 1 block, with
+/// either concurrency tag (Eigen's vectorised dot product depends on the layout).
+constexpr Eigen::Index cg_row_chunk = 4096;
+
+inline Eigen::Index cg_chunks(Eigen::Index n) { return (n + cg_row_chunk - 1) / cg_row_chunk; }
+
+/// Calls `body(b, e)` for the rows [b, e) of every chunk of n rows; in parallel when
+/// `parallel` and TBB is linked.
+template <class Body>
+void for_each_row_chunk(Eigen::Index n, bool parallel, const Body& body)
+{
+  const Eigen::Index nch = cg_chunks(n);
+  auto chunk = [&](Eigen::Index ch) { body(ch * cg_row_chunk, std::min(n, (ch + 1) * cg_row_chunk)); };
+#ifdef CGAL_LINKED_WITH_TBB
+  if(parallel && nch > 1) {
+    tbb::parallel_for(tbb::blocked_range<Eigen::Index>(0, nch, 1),
+                      [&](const tbb::blocked_range<Eigen::Index>& R) {
+                        for(Eigen::Index ch = R.begin(); ch != R.end(); ++ch) chunk(ch);
+                      });
+    return;
+  }
+#else
+  (void)parallel;
+#endif
+  for(Eigen::Index ch = 0; ch < nch; ++ch) chunk(ch);
+}
+
+// Σ_{i in [b, e)} x[i ra] y[i rb] in four partial sums (rows i mod 4).
+inline double strided_dot(const double* x, Eigen::Index ra, const double* y, Eigen::Index rb,
+                          Eigen::Index b, Eigen::Index e)
+{
+  double s[4] = {0., 0., 0., 0.};
+  Eigen::Index i = b;
+  for(; i + 4 <= e; i += 4)
+    for(int t = 0; t < 4; ++t) s[t] += x[(i + t) * ra] * y[(i + t) * rb];
+  for(; i < e; ++i) s[i % 4] += x[i * ra] * y[i * rb];
+  return (s[0] + s[1]) + (s[2] + s[3]);
+}
+
+/// Σ_i A(i, a) B(i, b), summed as described at `cg_row_chunk`.
 inline double column_dot(const Row_block& A, Eigen::Index a, const Row_block& B, Eigen::Index b)
 {
-  const Eigen::Index n = A.rows(), ra = A.cols(), rb = B.cols();
-  const double* x = A.data() + a;
-  const double* y = B.data() + b;
-  double s[4] = {0., 0., 0., 0.};
-  Eigen::Index i = 0;
-  for(; i + 4 <= n; i += 4)
-    for(int t = 0; t < 4; ++t) s[t] += x[(i + t) * ra] * y[(i + t) * rb];
-  for(; i < n; ++i) s[i % 4] += x[i * ra] * y[i * rb];
-  return (s[0] + s[1]) + (s[2] + s[3]);
+  const Eigen::Index n = A.rows();
+  double sum = 0.;
+  for(Eigen::Index ch = 0; ch < cg_chunks(n); ++ch)
+    sum += strided_dot(A.data() + a, A.cols(), B.data() + b, B.cols(), ch * cg_row_chunk,
+                       std::min(n, (ch + 1) * cg_row_chunk));
+  return sum;
 }
 
 inline double column_norm(const Row_block& A, Eigen::Index c)
@@ -259,46 +299,74 @@ inline Eigen::VectorXd lanczos_ritz_values(const std::vector<double>& alpha, con
   return es.info() == Eigen::Success ? Eigen::VectorXd(es.eigenvalues()) : Eigen::VectorXd();
 }
 
+// Adds, in chunk order, the per-chunk sums `partial` (chunks x r, row-major) of the
+// columns that `active` selects into `sums` (size r, zeroed first).
+inline void sum_chunks(const std::vector<double>& partial, Eigen::Index r, const std::vector<char>& active,
+                       std::vector<double>& sums)
+{
+  sums.assign(std::size_t(r), 0.);
+  const std::size_t nch = partial.size() / std::size_t(std::max<Eigen::Index>(r, 1));
+  for(std::size_t ch = 0; ch < nch; ++ch)
+    for(Eigen::Index c = 0; c < r; ++c)
+      if(active[std::size_t(c)]) sums[std::size_t(c)] += partial[ch * std::size_t(r) + std::size_t(c)];
+}
+
 // The dot products of the columns of A and B that `active` selects, each as `column_dot()`.
 inline void column_dots(const Row_block& A, const Row_block& B, const std::vector<char>& active,
-                        std::vector<double>& dots)
+                        std::vector<double>& dots, bool parallel = false)
 {
-  dots.assign(std::size_t(A.cols()), 0.);
-  for(Eigen::Index c = 0; c < A.cols(); ++c)
-    if(active[std::size_t(c)]) dots[std::size_t(c)] = column_dot(A, c, B, c);
+  const Eigen::Index n = A.rows(), r = A.cols();
+  std::vector<double> partial(std::size_t(cg_chunks(n) * r), 0.);
+  for_each_row_chunk(n, parallel, [&](Eigen::Index b, Eigen::Index e) {
+    const std::size_t ch = std::size_t(b / cg_row_chunk);
+    for(Eigen::Index c = 0; c < r; ++c)
+      if(active[std::size_t(c)])
+        partial[ch * std::size_t(r) + std::size_t(c)] = strided_dot(A.data() + c, r, B.data() + c, r, b, e);
+  });
+  sum_chunks(partial, r, active, dots);
 }
 
-// Column c of a CG step: x += α p, r −= α q; returns ||r||², summed in the same
-// order as `column_dot(R, c, R, c)` (four partial sums over rows i mod 4), in the same pass.
-inline double cg_update_column(Row_block& X, Row_block& R, const Row_block& P, const Row_block& Q,
-                               Eigen::Index c, double alpha)
+// The CG step of the columns c that `active` selects: x += α_c p, r −= α_c q; returns
+// their ||r||² in `squared_norms`, summed as `column_dot(R, c, R, c)`, in the same pass.
+inline void cg_update_columns(Row_block& X, Row_block& R, const Row_block& P, const Row_block& Q,
+                              const std::vector<double>& alpha, const std::vector<char>& active,
+                              std::vector<double>& squared_norms, bool parallel = false)
 {
   const Eigen::Index n = X.rows(), r = X.cols();
-  double* x = X.data() + c;
-  double* res = R.data() + c;
-  const double* p = P.data() + c;
-  const double* q = Q.data() + c;
-  double s[4] = {0., 0., 0., 0.};
-  auto step = [&](Eigen::Index i, int t) {
-    const Eigen::Index k = i * r;
-    x[k] += alpha * p[k];
-    res[k] -= alpha * q[k];
-    s[t] += res[k] * res[k];
-  };
-  Eigen::Index i = 0;
-  for(; i + 4 <= n; i += 4)
-    for(int t = 0; t < 4; ++t) step(i + t, t);
-  for(; i < n; ++i) step(i, int(i % 4));
-  return (s[0] + s[1]) + (s[2] + s[3]);
+  std::vector<double> partial(std::size_t(cg_chunks(n) * r), 0.);
+  for_each_row_chunk(n, parallel, [&](Eigen::Index b, Eigen::Index e) {
+    const std::size_t ch = std::size_t(b / cg_row_chunk);
+    for(Eigen::Index c = 0; c < r; ++c) {
+      if(!active[std::size_t(c)]) continue;
+      const double a = alpha[std::size_t(c)];
+      double* x = X.data() + c;
+      double* res = R.data() + c;
+      const double* p = P.data() + c;
+      const double* q = Q.data() + c;
+      for(Eigen::Index i = b; i < e; ++i) {
+        x[i * r] += a * p[i * r];
+        res[i * r] -= a * q[i * r];
+      }
+      partial[ch * std::size_t(r) + std::size_t(c)] = strided_dot(res, r, res, r, b, e);
+    }
+  });
+  sum_chunks(partial, r, active, squared_norms);
 }
 
-// Column c of P = Z + β P.
-inline void cg_direction_column(Row_block& P, const Row_block& Z, Eigen::Index c, double beta)
+// P = Z + β_c P for the columns c that `active` selects.
+inline void cg_direction_columns(Row_block& P, const Row_block& Z, const std::vector<double>& beta,
+                                 const std::vector<char>& active, bool parallel = false)
 {
   const Eigen::Index n = P.rows(), r = P.cols();
-  double* p = P.data() + c;
-  const double* z = Z.data() + c;
-  for(Eigen::Index i = 0; i < n; ++i) p[i * r] = z[i * r] + beta * p[i * r];
+  for_each_row_chunk(n, parallel, [&](Eigen::Index b, Eigen::Index e) {
+    for(Eigen::Index c = 0; c < r; ++c) {
+      if(!active[std::size_t(c)]) continue;
+      const double bc = beta[std::size_t(c)];
+      double* p = P.data() + c;
+      const double* z = Z.data() + c;
+      for(Eigen::Index i = b; i < e; ++i) p[i * r] = z[i * r] + bc * p[i * r];
+    }
+  });
 }
 
 /// Conjugate gradient on the r columns of B at once (r independent PCG recurrences that
@@ -309,17 +377,18 @@ inline void cg_direction_column(Row_block& P, const Row_block& Z, Eigen::Index c
 /// zero column.  Column c stops when ||b_c − A x_c|| <= tolerances[c] ||b_c||.  Every
 /// column follows exactly the arithmetic of a one-column call (its reductions are
 /// `column_dot()`, whose summation order does not depend on the number of columns).
+/// With `parallel`, the vector operations run in parallel (the same arithmetic).
 template <class ApplyA, class ApplyP>
 Block_PCG_report block_conjugate_gradient(ApplyA&& apply_A, ApplyP&& apply_P, const Row_block& B,
                                           Row_block& X, const std::vector<double>& tolerances,
-                                          int max_iterations)
+                                          int max_iterations, bool parallel = false)
 {
   Block_PCG_report rep;
   const Eigen::Index n = B.rows(), r = B.cols();
   const std::size_t nr = std::size_t(r);
   CGAL_assertion(tolerances.size() == nr);
   if(X.rows() != n || X.cols() != r) X = Row_block::Zero(n, r);
-  std::vector<double> bn(nr), rn(nr), rz(nr), dots;
+  std::vector<double> bn(nr), rn(nr), rz(nr), dots, alpha(nr, 0.), beta(nr, 0.), rn2;
   std::vector<char> done(nr, 0), active(nr, 0);
   rep.column_iterations.assign(nr, 0);
   rep.lanczos_alpha.assign(nr, {});
@@ -341,21 +410,25 @@ Block_PCG_report block_conjugate_gradient(ApplyA&& apply_A, ApplyP&& apply_P, co
     set_active();
     apply_P(R, Z, active);
     P = Z;
-    column_dots(R, Z, active, rz);
+    column_dots(R, Z, active, rz, parallel);
     for(int it = 0; it < max_iterations && n_done < r; ++it) {
       apply_A(P, Q);
       set_active();
-      column_dots(P, Q, active, dots);
+      column_dots(P, Q, active, dots, parallel);
       for(std::size_t c = 0; c < nr; ++c) {
         if(!active[c]) continue;
         if(!(dots[c] > 0.)) { // loss of positive definiteness: give up on this column
-          done[c] = 2; ++n_done;
+          done[c] = 2; ++n_done; active[c] = 0;
           R.col(Eigen::Index(c)).setZero(); P.col(Eigen::Index(c)).setZero();
           continue;
         }
-        const double alpha = rz[c] / dots[c];
-        rep.lanczos_alpha[c].push_back(alpha);
-        rn[c] = std::sqrt(cg_update_column(X, R, P, Q, Eigen::Index(c), alpha));
+        alpha[c] = rz[c] / dots[c];
+        rep.lanczos_alpha[c].push_back(alpha[c]);
+      }
+      cg_update_columns(X, R, P, Q, alpha, active, rn2, parallel);
+      for(std::size_t c = 0; c < nr; ++c) {
+        if(!active[c]) continue;
+        rn[c] = std::sqrt(rn2[c]);
         rep.column_iterations[c] = it + 1;
         if(rn[c] <= tolerances[c] * bn[c]) {
           done[c] = 1; ++n_done;
@@ -365,14 +438,14 @@ Block_PCG_report block_conjugate_gradient(ApplyA&& apply_A, ApplyP&& apply_P, co
       if(n_done == r) break;
       set_active();
       apply_P(R, Z, active);
-      column_dots(R, Z, active, dots);
+      column_dots(R, Z, active, dots, parallel);
       for(std::size_t c = 0; c < nr; ++c) {
         if(!active[c]) continue;
-        const double beta = dots[c] / rz[c];
-        rep.lanczos_beta[c].push_back(beta);
-        cg_direction_column(P, Z, Eigen::Index(c), beta);
+        beta[c] = dots[c] / rz[c];
+        rep.lanczos_beta[c].push_back(beta[c]);
         rz[c] = dots[c];
       }
+      cg_direction_columns(P, Z, beta, active, parallel);
     }
   }
   rep.converged = true;
@@ -391,11 +464,12 @@ Block_PCG_report block_conjugate_gradient(ApplyA&& apply_A, ApplyP&& apply_P, co
 /// The same tolerance for every column.
 template <class ApplyA, class ApplyP>
 Block_PCG_report block_conjugate_gradient(ApplyA&& apply_A, ApplyP&& apply_P, const Row_block& B,
-                                          Row_block& X, double tolerance, int max_iterations)
+                                          Row_block& X, double tolerance, int max_iterations,
+                                          bool parallel = false)
 {
   return block_conjugate_gradient(apply_A, apply_P, B, X,
                                   std::vector<double>(std::size_t(B.cols()), tolerance),
-                                  max_iterations);
+                                  max_iterations, parallel);
 }
 
 /// Runs `a` and `b`, concurrently when `concurrent` and TBB is linked.
@@ -1577,7 +1651,7 @@ private:
     }
     Row_block x = Row_block::Zero(n, r);
     const Block_PCG_report rep = block_conjugate_gradient(apply_A, apply_P, rhs, x, tol,
-                                                          m_options.max_iterations);
+                                                          m_options.max_iterations, par);
     const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_iter).count();
 #ifdef CGAL_POINT_SET_EMD_3_TRACE_SOLVES
     for(std::size_t c = 0; c < std::size_t(r); ++c) {
@@ -1931,7 +2005,7 @@ private:
     else
       X = Row_block::Zero(n, B.cols());
     const PCG_report rep = block_conjugate_gradient(apply_A, apply_P, B, X, tolerance,
-                                                    m_options.max_iterations);
+                                                    m_options.max_iterations, m_options.parallel);
     m_report = Reconstruction_solve_report();
     m_report.iterative = true;
     m_report.iterations = rep.iterations;
