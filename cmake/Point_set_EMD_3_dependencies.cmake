@@ -32,6 +32,10 @@ endif()
 
 function(point_set_emd_3_link_dependencies target)
   target_link_libraries(${target} INTERFACE CGAL::CGAL CGAL::Eigen3_support)
+  # dlsym (internal/blas_threads.h): in libc from glibc 2.34, in libdl before
+  if(CMAKE_DL_LIBS)
+    target_link_libraries(${target} INTERFACE ${CMAKE_DL_LIBS})
+  endif()
   if(TARGET CGAL::TBB_support)
     target_link_libraries(${target} INTERFACE CGAL::TBB_support)
   endif()

@@ -24,6 +24,9 @@
 
 #include <Eigen/SparseCholesky>
 
+#include <atomic>
+#include <thread>
+
 using namespace EMD_test;
 namespace EMD = CGAL::Point_set_EMD_3;
 namespace EI = CGAL::Point_set_EMD_3::internal;
@@ -462,6 +465,20 @@ static void test_blas_threads_during_decomposition()
     check(EI::openblas_threads() == 1, "nested scopes: one thread until the outer one ends");
   }
   check(EI::openblas_threads() == 2, "nested scopes: two threads after them");
+  { // scopes opened and closed by several threads at once
+    std::vector<std::thread> threads;
+    std::atomic<int> wrong(0);
+    for (int t = 0; t < 4; ++t)
+      threads.emplace_back([&] {
+        for (int i = 0; i < 200; ++i) {
+          const EI::Single_threaded_blas_scope scope;
+          if (EI::openblas_threads() != 1) ++wrong;
+        }
+      });
+    for (std::thread& t : threads) t.join();
+    check(wrong == 0 && EI::openblas_threads() == 2,
+          "scopes in 4 threads: one OpenBLAS thread inside every scope, two after all", double(wrong));
+  }
   EI::set_openblas_threads(initial);
 }
 
@@ -506,11 +523,35 @@ static void test_block_cg_chunked_reductions()
   EI::Block_PCG_report rs, rp, r0, r1;
   const EI::Row_block Xs = run(B, false, rs), Xp = run(B, true, rp);
   const EI::Row_block X0 = run(B.col(0), true, r0), X1 = run(B.col(1), false, r1);
-  check((Xs - Xp).cwiseAbs().maxCoeff() == 0. && rs.lanczos_alpha == rp.lanczos_alpha,
+  check((Xs - Xp).cwiseAbs().maxCoeff() == 0. && rs.lanczos_alpha == rp.lanczos_alpha &&
+          rs.lanczos_beta == rp.lanczos_beta,
         "parallel and sequential vector operations: bitwise the same iterates and coefficients");
   check((Xs.col(0) - X0).cwiseAbs().maxCoeff() == 0. && (Xs.col(1) - X1).cwiseAbs().maxCoeff() == 0. &&
-          rs.lanczos_alpha[0] == r0.lanczos_alpha[0] && rs.lanczos_alpha[1] == r1.lanczos_alpha[0],
+          rs.lanczos_alpha[0] == r0.lanczos_alpha[0] && rs.lanczos_alpha[1] == r1.lanczos_alpha[0] &&
+          rs.lanczos_beta[0] == r0.lanczos_beta[0] && rs.lanczos_beta[1] == r1.lanczos_beta[0],
         "a column in a pair: bitwise the one-column iterates and coefficients");
+  // three columns that stop at different steps (per-column tolerances): each column,
+  // and its step count, as alone, in parallel or not
+  EI::Row_block B3(n, 3);
+  B3.leftCols(2) = B;
+  for (Eigen::Index i = 0; i < n; ++i) B3(i, 2) = (i % 3 == 0) ? 1.0 : -0.5;
+  const std::vector<double> tols = {1e-3, 1e-10, 1e-6};
+  EI::Row_block X3s = EI::Row_block::Zero(n, 3), X3p = X3s;
+  const EI::Block_PCG_report q3s = EI::block_conjugate_gradient(apply_A, apply_P, B3, X3s, tols, 5000, false);
+  const EI::Block_PCG_report q3p = EI::block_conjugate_gradient(apply_A, apply_P, B3, X3p, tols, 5000, true);
+  bool same = (X3s - X3p).cwiseAbs().maxCoeff() == 0. && q3s.column_iterations == q3p.column_iterations;
+  for (Eigen::Index c = 0; c < 3; ++c) {
+    EI::Row_block Xc = EI::Row_block::Zero(n, 1);
+    const EI::Block_PCG_report qc =
+      EI::block_conjugate_gradient(apply_A, apply_P, EI::Row_block(B3.col(c)), Xc, tols[std::size_t(c)], 5000, c == 1);
+    same = same && (X3s.col(c) - Xc).cwiseAbs().maxCoeff() == 0. &&
+           qc.column_iterations[0] == q3s.column_iterations[std::size_t(c)] &&
+           qc.lanczos_alpha[0] == q3s.lanczos_alpha[std::size_t(c)];
+  }
+  check(same && q3s.converged && q3s.column_iterations[0] < q3s.column_iterations[2] &&
+          q3s.column_iterations[2] < q3s.column_iterations[1],
+        "three columns stopping at different steps: each bitwise as alone, parallel or not (steps of the first)",
+        double(q3s.column_iterations[0]));
   // the same CG, run to convergence, against a direct solve
   EI::Row_block X = EI::Row_block::Zero(n, 2);
   const EI::Block_PCG_report rc = EI::block_conjugate_gradient(apply_A, apply_P, B, X, 1e-10, 20000, true);

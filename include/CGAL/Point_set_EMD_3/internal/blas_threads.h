@@ -32,9 +32,12 @@ namespace internal {
 
 /// \cond SKIP_IN_MANUAL
 
-/// The thread-count functions of OpenBLAS, looked up in the running process (they
-/// exist only when OpenBLAS is the BLAS that was loaded; nullptr otherwise, and always
-/// when CGAL_POINT_SET_EMD_3_KEEP_BLAS_THREADS is defined).
+/// The thread-count functions of OpenBLAS, looked up in the running process once, at
+/// first use (they exist only when OpenBLAS is the BLAS that was loaded, with global
+/// symbols). nullptr when they are missing, when CGAL_POINT_SET_EMD_3_KEEP_BLAS_THREADS
+/// is defined, and for an OpenMP build of OpenBLAS (`openblas_get_parallel() == 2`):
+/// there `openblas_set_num_threads` calls `omp_set_num_threads`, which would also change
+/// the OpenMP thread count of the calling thread for the program's own OpenMP regions.
 struct Openblas_thread_functions
 {
   typedef int (*Get)();
@@ -55,7 +58,9 @@ private:
 #ifdef CGAL_POINT_SET_EMD_3_CONTROL_BLAS_THREADS
     f.get = reinterpret_cast<Get>(dlsym(RTLD_DEFAULT, "openblas_get_num_threads"));
     f.set = reinterpret_cast<Set>(dlsym(RTLD_DEFAULT, "openblas_set_num_threads"));
-    if(f.get == nullptr || f.set == nullptr)
+    // 0: sequential build, 1: pthreads, 2: OpenMP
+    const Get parallel = reinterpret_cast<Get>(dlsym(RTLD_DEFAULT, "openblas_get_parallel"));
+    if(f.get == nullptr || f.set == nullptr || parallel == nullptr || parallel() != 1)
       f = Openblas_thread_functions();
 #endif
     return f;
@@ -79,10 +84,11 @@ inline bool set_openblas_threads(int n)
   return true;
 }
 
-/// While at least one scope is alive in the process, OpenBLAS uses one thread; the
-/// count it had when the first scope began is restored when the last one ends (also
-/// when the scope is left by an exception). Scopes may be nested and may live in
-/// different threads. Other BLAS libraries are left alone.
+/// While at least one scope is alive in the process, OpenBLAS (pthreads build) uses one
+/// thread; the count it had when the first scope began is restored when the last one
+/// ends (also when the scope is left by an exception). Scopes may be nested and may
+/// live in different threads. A count that the program sets while a scope is alive is
+/// overwritten by that restore. Other BLAS libraries are left alone.
 class Single_threaded_blas_scope
 {
 public:

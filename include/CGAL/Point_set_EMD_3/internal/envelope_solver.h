@@ -327,7 +327,8 @@ inline void column_dots(const Row_block& A, const Row_block& B, const std::vecto
 }
 
 // The CG step of the columns c that `active` selects: x += α_c p, r −= α_c q; returns
-// their ||r||² in `squared_norms`, summed as `column_dot(R, c, R, c)`, in the same pass.
+// their ||r||² in `squared_norms`, summed as `column_dot(R, c, R, c)` (chunk by chunk,
+// right after the chunk's update, while it is in cache).
 inline void cg_update_columns(Row_block& X, Row_block& R, const Row_block& P, const Row_block& Q,
                               const std::vector<double>& alpha, const std::vector<char>& active,
                               std::vector<double>& squared_norms, bool parallel = false)
