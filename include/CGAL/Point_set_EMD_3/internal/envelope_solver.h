@@ -215,24 +215,14 @@ constexpr Eigen::Index cg_row_chunk = 4096;
 inline Eigen::Index cg_chunks(Eigen::Index n) { return (n + cg_row_chunk - 1) / cg_row_chunk; }
 
 /// Calls `body(b, e)` for the rows [b, e) of every chunk of n rows; in parallel when
-/// `parallel` and TBB is linked.
+/// `parallel` and TBB is linked (`for_each_chunk()` over the chunks).
 template <class Body>
 void for_each_row_chunk(Eigen::Index n, bool parallel, const Body& body)
 {
-  const Eigen::Index nch = cg_chunks(n);
-  auto chunk = [&](Eigen::Index ch) { body(ch * cg_row_chunk, std::min(n, (ch + 1) * cg_row_chunk)); };
-#ifdef CGAL_LINKED_WITH_TBB
-  if(parallel && nch > 1) {
-    tbb::parallel_for(tbb::blocked_range<Eigen::Index>(0, nch, 1),
-                      [&](const tbb::blocked_range<Eigen::Index>& R) {
-                        for(Eigen::Index ch = R.begin(); ch != R.end(); ++ch) chunk(ch);
-                      });
-    return;
-  }
-#else
-  (void)parallel;
-#endif
-  for(Eigen::Index ch = 0; ch < nch; ++ch) chunk(ch);
+  for_each_chunk(std::size_t(cg_chunks(n)), 1, parallel, [&](std::size_t c0, std::size_t c1) {
+    for(std::size_t ch = c0; ch < c1; ++ch)
+      body(Eigen::Index(ch) * cg_row_chunk, std::min(n, Eigen::Index(ch + 1) * cg_row_chunk));
+  });
 }
 
 // Σ_{i in [b, e)} x[i ra] y[i rb] in four partial sums (rows i mod 4).
