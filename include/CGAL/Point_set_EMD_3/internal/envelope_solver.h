@@ -240,11 +240,10 @@ inline double strided_dot(const double* x, Eigen::Index ra, const double* y, Eig
 /// Σ_i A(i, a) B(i, b), summed as described at `cg_row_chunk`.
 inline double column_dot(const Row_block& A, Eigen::Index a, const Row_block& B, Eigen::Index b)
 {
-  const Eigen::Index n = A.rows();
-  double sum = 0.;
-  for(Eigen::Index ch = 0; ch < cg_chunks(n); ++ch)
-    sum += strided_dot(A.data() + a, A.cols(), B.data() + b, B.cols(), ch * cg_row_chunk,
-                       std::min(n, (ch + 1) * cg_row_chunk));
+  double sum = 0.; // sequentially, the chunks come in order
+  for_each_row_chunk(A.rows(), false, [&](Eigen::Index first, Eigen::Index end) {
+    sum += strided_dot(A.data() + a, A.cols(), B.data() + b, B.cols(), first, end);
+  });
   return sum;
 }
 
