@@ -259,7 +259,8 @@ static void test_solvers_with_coordinates()
   check((Uw - factorised.solve(1.5 * rhs)).norm() / Uw.norm() < 1e-6,
         "Eq. 12 with coordinates: warm-started re-solve vs factorised (rel.)",
         (Uw - factorised.solve(1.5 * rhs)).norm() / Uw.norm());
-  check(!iterative.uses_jacobi(), "  tau = 0.1 s: the two-level preconditioner is used");
+  check(iterative.uses_block_jacobi() && !iterative.uses_jacobi() && iterative.coarse_size() == 0,
+        "  tau = 0.1 s: block Jacobi, no coarse space (block_jacobi_threshold)");
 
   // emd_smooth_point_set's tau = 0.5 s: the shift is large, Jacobi is chosen.
   const double tau_smooth = 0.5 * mean_diag;
@@ -369,24 +370,52 @@ static void test_block_smoother()
           double(its_blocks) / its_points);
   }
 
-  // the reconstruction (Eq. 12) at the class default τ = 0.1 mean|L_ii| (two-level)
+  // the reconstruction (Eq. 12) at the class default τ = 0.1 mean|L_ii|, with the
+  // two-level preconditioner (block_jacobi_threshold = 0)
   const double tau = 0.1 * P.mean_diag;
-  EI::Reconstruction_solver_options no_blocks;
+  EI::Reconstruction_solver_options two_level, no_blocks;
+  two_level.block_jacobi_threshold = 0.;
+  no_blocks.block_jacobi_threshold = 0.;
   no_blocks.smoother_block_size = 0;
   EI::Reconstruction_solver factorised(P.L, tau),
-    rec_blocks(P.L, tau, EI::Reconstruction_mode::Iterative, EI::Reconstruction_solver_options(), &P.xyz),
+    rec_blocks(P.L, tau, EI::Reconstruction_mode::Iterative, two_level, &P.xyz),
     rec_points(P.L, tau, EI::Reconstruction_mode::Iterative, no_blocks, &P.xyz);
   const Eigen::MatrixXd rhs = P.reconstruction_rhs();
   const Eigen::MatrixXd Ue = factorised.solve(rhs), Ub = rec_blocks.solve(rhs), Up = rec_points.solve(rhs);
   const int its_blocks = rec_blocks.last_report().iterations, its_points = rec_points.last_report().iterations;
-  check(rec_blocks.uses_block_smoother() && !rec_points.uses_block_smoother(),
-        "Eq. 12: the default uses the block smoother, block size 0 point Jacobi");
+  check(rec_blocks.uses_block_smoother() && !rec_points.uses_block_smoother() && rec_blocks.coarse_size() > 0,
+        "Eq. 12, two-level: block size 24 uses the block smoother, block size 0 point Jacobi");
   check(rec_blocks.last_report().iterative && rec_blocks.last_report().success,
         "Eq. 12: the block-smoothed PCG converges (no factorised fallback)");
   check((Ue - Ub).norm() / Ue.norm() < 1e-6, "Eq. 12: block smoother vs factorised (rel.)",
         (Ue - Ub).norm() / Ue.norm());
   check(its_blocks < its_points, "Eq. 12: PCG iterations, block smoother / point Jacobi",
         double(its_blocks) / its_points);
+
+  // the default at this τ: one-level block Jacobi (no coarse space), against point
+  // Jacobi alone (jacobi_threshold lowered to take that path) and the factorisation
+  EI::Reconstruction_solver_options point_jacobi;
+  point_jacobi.jacobi_threshold = 1e-6;
+  EI::Reconstruction_solver rec_default(P.L, tau, EI::Reconstruction_mode::Iterative,
+                                        EI::Reconstruction_solver_options(), &P.xyz),
+    rec_jacobi(P.L, tau, EI::Reconstruction_mode::Iterative, point_jacobi, &P.xyz);
+  const Eigen::MatrixXd Ud = rec_default.solve(rhs), Uj = rec_jacobi.solve(rhs);
+  const int its_default = rec_default.last_report().iterations, its_jacobi = rec_jacobi.last_report().iterations;
+  check(rec_default.uses_block_jacobi() && rec_default.coarse_size() == 0 && rec_jacobi.uses_jacobi() &&
+          !rec_jacobi.uses_block_jacobi(),
+        "Eq. 12, default options: block Jacobi without a coarse space; low jacobi_threshold: point Jacobi");
+  check(rec_default.last_report().iterative && rec_default.last_report().success,
+        "Eq. 12: the block-Jacobi PCG converges (no factorised fallback)");
+  check((Ue - Ud).norm() / Ue.norm() < 1e-6, "Eq. 12: block Jacobi vs factorised (rel.)",
+        (Ue - Ud).norm() / Ue.norm());
+  check((Ue - Uj).norm() / Ue.norm() < 1e-6, "Eq. 12: point Jacobi vs factorised (rel.)",
+        (Ue - Uj).norm() / Ue.norm());
+  check(its_default < its_jacobi, "Eq. 12: PCG iterations, block Jacobi / point Jacobi",
+        double(its_default) / its_jacobi);
+  const Eigen::MatrixXd Uw = rec_default.solve(1.5 * rhs, &Ud), Uw_exact = factorised.solve(1.5 * rhs);
+  check((Uw - Uw_exact).norm() / Uw_exact.norm() < 1e-6,
+        "Eq. 12: block Jacobi, warm-started re-solve vs factorised (rel.)",
+        (Uw - Uw_exact).norm() / Uw_exact.norm());
 }
 
 static void test_smoothing_invariance_and_tags()

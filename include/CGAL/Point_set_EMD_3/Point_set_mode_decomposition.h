@@ -67,11 +67,14 @@ namespace Point_set_EMD_3 {
    min ||L P' - diag(f') N||² + (τ s)² ||P' - P||², with the same L and normals N as the
    signal, as a displacement P' = P + U from the points (exact under translation).
    (LᵀL + (τ s)² I) U = Lᵀ(diag(f') N - L P) is solved by conjugate gradients with a
-   two-level preconditioner built once, at the first call (or with Jacobi alone when
-   τ >= about 0.23, e.g. the 0.5 of `emd_smooth_point_set()`: the shift then keeps the
-   system well conditioned and no coarse space is worth its set-up), to a relative residual of
-   1e-8 (measured: 2e-8 to 7e-8 relative to the exact factorised solve), each call
-   starting from the previous solution. A user who will try many coefficients φ
+   preconditioner built once, at the first call: for τ >= about 0.07 (the default 0.1)
+   the exact inverses of the system on patches of 24 points, and for τ >= about 0.23
+   (e.g. the 0.5 of `emd_smooth_point_set()`) Jacobi alone: the shift then keeps the
+   system well conditioned and no coarse space is worth its set-up; below 0.07 a
+   two-level preconditioner. The solve runs to a relative residual of 1e-8 (measured
+   relative to the exact factorised solve: 2e-7 to 2.5e-7 with the one-level
+   preconditioners, 2e-8 to 9e-8 with the two-level one), each call starting from the
+   previous solution. A user who will try many coefficients φ
    (Eq. 23) calls `prepare_resynthesis()` once: the system is then factorised and
    every reconstruction is a pair of triangular solves, without a new decomposition
    or factorisation. If the iterations do not converge, the system is factorised
@@ -307,7 +310,7 @@ private:
         &m_geometry->cloud.local);
       if (m_reconstruction->info() != Eigen::Success) {
         m_reconstruction.reset();
-    m_last_displacement.resize(0, 3);
+        m_last_displacement.resize(0, 3);
         throw Numerical_failure("the set-up of the reconstruction system (Eq. 12) failed");
       }
       m_delta = internal::laplacian_coordinates(m_geometry->cloud, m_L);

@@ -105,10 +105,20 @@ public:
   bool built() const { return m_built; }
   int block_size() const { return m_size; }
 
+  /// Frees the assembled blocks, keeping their inverses: `apply_base()` still works,
+  /// `set_anchors()` and `multiply_blocks()` must not be called any more (a
+  /// preconditioner without anchors, such as the reconstruction's, needs only the
+  /// inverses: 2/3 of the memory saved).
+  void discard_assembled_blocks()
+  {
+    std::vector<double>().swap(m_block);
+  }
+
   /// The blocks of slot `slot` (0 or 1) for the anchors `is_anchor` (size n) and the free
   /// diagonal `d` (size n, or empty).  Concurrent calls must use different slots.
   void set_anchors(const std::vector<char>& is_anchor, const Eigen::VectorXd& d, int slot)
   {
+    CGAL_assertion(!m_block.empty() || m_n == 0);
     Column& col = m_column[slot];
     const std::size_t ng = groups(), s2 = std::size_t(m_size) * std::size_t(m_size);
     col.own.assign(ng, 0);
@@ -174,6 +184,7 @@ public:
   /// x ↦ B x with the anchor-free blocks (for the damping estimate), one column.
   void multiply_blocks(const Eigen::VectorXd& x, Eigen::VectorXd& y) const
   {
+    CGAL_assertion(!m_block.empty() || m_n == 0);
     y.resize(m_n);
     const std::size_t s2 = std::size_t(m_size) * std::size_t(m_size);
     for_each_block([&](std::size_t g, Eigen::Index b, int s) {

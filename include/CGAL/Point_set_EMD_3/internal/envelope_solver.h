@@ -1717,8 +1717,10 @@ enum class Reconstruction_mode
   /// triangular solves (cheap, exact).  The default, as before.
   Factorized,
   /// PCG with the two-level preconditioner of `Envelope_strategy::PCG_two_level`
-  /// (coarse space over the graph of L), or with Jacobi alone when τ is large (see
-  /// `Reconstruction_solver_options::jacobi_threshold`); set up in the constructor.  The
+  /// (coarse space over the graph of L) when τ is small, with block Jacobi alone for a
+  /// moderate τ (the class default) and with point Jacobi alone when τ is large (see
+  /// `Reconstruction_solver_options::block_jacobi_threshold` and `jacobi_threshold`);
+  /// set up in the constructor.  The
   /// factorisation is only made if the factorised path is asked for
   /// (`solve_factorized()`, `factorize()`) or PCG fails with `factorized_fallback`.
   Iterative
@@ -1737,12 +1739,25 @@ struct Reconstruction_solver_options : Two_level_settings
   /// Iterative: plain Jacobi-preconditioned CG, with no coarse space to set up, when
   /// τ² >= jacobi_threshold · mean diag(LᵀL).  The shift then bounds the condition
   /// number (to about 4 / jacobi_threshold).  Measured at 100k points with
-  /// τ = 0.5 mean|L_ii| (emd_smooth_point_set): 48-57 iterations, 0.35 s per
-  /// reconstruction including the set-up, against 0.8-0.9 s with the two-level
-  /// preconditioner.  At τ = 0.1 mean|L_ii| (the class default; ratio about 0.01) Jacobi
-  /// needs 190 iterations at 166k points, so the two-level preconditioner is kept.
-  /// 0 disables.
+  /// τ = 0.5 mean|L_ii| (emd_smooth_point_set, ratio about 0.2): 48-57 iterations, 0.35 s
+  /// per reconstruction including the set-up, against 0.8-0.9 s with the two-level
+  /// preconditioner; block Jacobi (below) takes 35-41 iterations there, but its blocks
+  /// cost as much time as they save.  0 disables.
   double jacobi_threshold = 0.05;
+  /// Iterative, with point coordinates (Morton order): CG preconditioned by the exact
+  /// inverses of LᵀL + τ² I on blocks of `smoother_block_size` consecutive points
+  /// (`Block_jacobi_smoother`), no coarse space, when block_jacobi_threshold · mean
+  /// diag(LᵀL) <= τ² < jacobi_threshold · mean diag(LᵀL) (point Jacobi without
+  /// coordinates).  One-level preconditioners need more iterations as τ shrinks, the
+  /// two-level one about the same, but its set-up (aggregation, coarse factorisation,
+  /// block smoother, damping estimate) costs as much as 50-100 one-level iterations.
+  /// Measured at 69827 points (set-up + first solve, tolerance 1e-8): ratio 0.0084 (the
+  /// class default τ = 0.1 mean|L_ii|) block Jacobi 118 iterations, 0.46 s, two-level
+  /// 27 iterations, 0.73 s; ratio 0.0021: 204 iterations, 0.68 s against 34, 0.84 s;
+  /// ratio 0.00053: 360 iterations, 1.36 s against 41, 1.21 s.  A later solve with the
+  /// same solver costs about the same either way at ratio 0.0084 (0.38 against 0.37 s),
+  /// so the threshold sits between the default and half the default τ.  0 disables.
+  double block_jacobi_threshold = 0.004;
 };
 
 /// What the last solve of a `Reconstruction_solver` did.
@@ -1901,6 +1916,9 @@ public:
   }
   /// Iterative: true if the Jacobi preconditioner was chosen (see `jacobi_threshold`).
   bool uses_jacobi() const { return m_jacobi; }
+  /// Iterative: true if the one-level block-Jacobi preconditioner was chosen (see
+  /// `block_jacobi_threshold`).
+  bool uses_block_jacobi() const { return m_block_jacobi; }
   /// Iterative mode with the two-level preconditioner: its V-cycle uses the block smoother.
   bool uses_block_smoother() const { return m_two_level && m_two_level->uses_block_smoother(); }
   const Sparse_cholesky& cholesky() const { return m_cholesky; }
@@ -1950,8 +1968,11 @@ private:
     m_diag.array() += m_tau2;
     m_shift = Eigen::VectorXd::Constant(n, m_tau2);
     m_iterative_set_up = true;
-    m_jacobi = m_options.jacobi_threshold > 0. && m_tau2 >= m_options.jacobi_threshold * mean_diag;
-    if(m_jacobi) {
+    auto above = [&](double threshold) { return threshold > 0. && m_tau2 >= threshold * mean_diag; };
+    m_jacobi = above(m_options.jacobi_threshold);
+    if(!m_jacobi && above(m_options.block_jacobi_threshold))
+      m_jacobi = !build_block_jacobi(); // point Jacobi without patches (or if a block fails)
+    if(m_jacobi || m_block_jacobi) {
       m_iterative_ok = true;
       return;
     }
@@ -1971,6 +1992,22 @@ private:
       m_two_level->build_block_smoother(L, transposed_csr(m_Lt), m_options.smoother_block_size, m_tau2);
   }
 
+  // The one-level block-Jacobi preconditioner (see `block_jacobi_threshold`): blocks of
+  // consecutive points are surface patches only in the Morton order, i.e. with points.
+  bool build_block_jacobi() const
+  {
+    m_block_jacobi = false;
+    if(m_points.empty() || m_options.smoother_block_size <= 1) return false;
+    if(!m_blocks.build(m_L, transposed_csr(m_Lt).ptr, transposed_csr(m_Lt).idx, transposed_csr(m_Lt).val,
+                       m_options.smoother_block_size, m_options.parallel, m_tau2)) {
+      m_blocks = Block_jacobi_smoother();
+      return false;
+    }
+    m_blocks.discard_assembled_blocks();
+    m_block_jacobi = true;
+    return true;
+  }
+
   Eigen::MatrixXd solve_block(const Row_block& B, double tolerance,
                               const Eigen::MatrixXd* initial_guess) const
   {
@@ -1986,7 +2023,10 @@ private:
     auto apply_P = [&](const Row_block& r, Row_block& out, const std::vector<char>&) {
       if(m_jacobi)
         out.noalias() = inv_diag.asDiagonal() * r;
-      else
+      else if(m_block_jacobi) {
+        out.resize(r.rows(), r.cols());
+        m_blocks.apply_base(r, out, 1., false);
+      } else
         m_two_level->apply(r, out, apply_A, inv_diag, nullptr);
     };
     Row_block X;
@@ -2022,7 +2062,8 @@ private:
   mutable SpMat m_L;                      // L in internal order (iterative path)
   mutable Eigen::VectorXd m_diag, m_shift;
   mutable std::unique_ptr<Two_level_preconditioner> m_two_level;
-  mutable bool m_iterative_set_up = false, m_iterative_ok = false, m_jacobi = false;
+  mutable bool m_iterative_set_up = false, m_iterative_ok = false, m_jacobi = false, m_block_jacobi = false;
+  mutable Block_jacobi_smoother m_blocks; // the block-Jacobi preconditioner (m_block_jacobi)
   mutable Reconstruction_solve_report m_report;
 };
 
