@@ -8,10 +8,12 @@
 //   coordinates (Morton order, linear coarse space), with dense and sparse anchors;
 // - OpenBLAS runs with one thread during a decomposition, and gets its count back after
 //   it, also after a cancellation;
-// - reconstruction (Eq. 12) by warm-started PCG (two-level, or Jacobi for a large τ)
+// - reconstruction (Eq. 12) by warm-started PCG (two-level, block Jacobi, or Jacobi for a large τ)
 //   against the factorised solve,
 //   documented tolerance: relative difference <= 1e-6, and a displacement
-//   difference below 1e-6 h.
+//   difference below 1e-6 h;
+// - the whole decomposition at the default solver tolerance against tight solves
+//   (IMFs, residue, reconstructed points).
 
 #include "EMD_test_util.h"
 
@@ -651,9 +653,63 @@ static void test_lanczos_ritz_values()
   }
 }
 
+// The whole decomposition at the default solver_tolerance (1e-6) against the same
+// decomposition with solves to 1e-11 (a relative difference of about 1e-10 to the
+// exact solves): the envelope errors of one level enter the signal of the next, so the
+// bound on each envelope (1e-4, tested above) is not by itself a bound on the IMFs.
+// Bounds (about 5x what this cube measures: IMFs 5.3e-5, residue 4.6e-6, points
+// 6.5e-6 h): the same number of IMFs, every IMF within a relative 2-norm difference of
+// 2.5e-4, the residue within 2.5e-5, the points reconstructed from the residue within
+// 3e-5 h.  Solves 10x looser (1e-5) exceed all three (measured 6.0e-4, 3.9e-5,
+// 5.5e-5 h); on the Table 1 cloud of 16805 points with 10 IMFs the default gives IMFs
+// within 7e-6 to 4.6e-4, the residue 1.9e-5, the points 3.4e-5 h (documented in
+// Point_set_mode_decomposition).
+static void test_decomposition_against_tight_solves()
+{
+  std::cout << "Decomposition at the default solver tolerance against tight solves" << std::endl;
+  const double side = 1.0, h = cube_grid_spacing(side, 0.025);
+  std::vector<Point_with_normal> pwn = sample_cube(side, 0.025);
+  add_gaussian_noise(pwn, 0.5 * h, 41);
+  Indexed_cloud c(pwn);
+  const std::size_t imfs = 6;
+  auto decompose = [&](EMD::Point_set_mode_decomposition<CGAL::Parallel_tag>& d, double tolerance) {
+    d.compute(c.indices, k,
+              EMD::parameters::number_of_imfs(imfs, EMD::parameters::solver_tolerance(
+                                                      tolerance, CGAL::parameters::point_map(c.point_map()))));
+  };
+  EMD::Point_set_mode_decomposition<CGAL::Parallel_tag> fast, tight;
+  decompose(fast, 1e-6);
+  decompose(tight, 1e-11);
+  const std::size_t n = c.size();
+  auto rel = [n](const std::vector<double>& a, const std::vector<double>& b) {
+    double d = 0, m = 0;
+    for (std::size_t i = 0; i < n; ++i) {
+      d += (a[i] - b[i]) * (a[i] - b[i]);
+      m += b[i] * b[i];
+    }
+    return std::sqrt(d / m);
+  };
+  std::cout << "    " << n << " points, " << tight.number_of_imfs() << " IMFs" << std::endl;
+  check(fast.number_of_imfs() == tight.number_of_imfs() && tight.number_of_imfs() == imfs,
+        "the same number of IMFs (the number asked for)", double(fast.number_of_imfs()));
+  double worst_imf = 0;
+  for (std::size_t l = 0; l < std::min(fast.number_of_imfs(), tight.number_of_imfs()); ++l)
+    worst_imf = std::max(worst_imf, rel(fast.imf(l), tight.imf(l)));
+  check(worst_imf > 0., "  the tight solves differ from the default ones (solver_tolerance is used)", worst_imf);
+  check(worst_imf < 2.5e-4, "every IMF (rel. 2-norm difference, largest over the IMFs, bound 2.5e-4)", worst_imf);
+  const double residue = rel(fast.residue(), tight.residue());
+  check(residue < 2.5e-5, "the residue (rel. 2-norm difference, bound 2.5e-5)", residue);
+  const std::vector<Eigen::Vector3d> pf = fast.reconstruct(fast.residue()), pt = tight.reconstruct(tight.residue());
+  double worst = 0;
+  for (std::size_t i = 0; i < n; ++i)
+    worst = std::max(worst, (pf[i] - pt[i]).norm());
+  check(worst < 3e-5 * h, "the points reconstructed from the residue (max / h, bound 3e-5)", worst / h);
+}
+
 int main()
 {
   test_lanczos_ritz_values();
+  test_decomposition_against_tight_solves();
   test_block_cg_chunked_reductions();
   test_envelope_and_reconstruction_accuracy();
   test_solvers_with_coordinates();

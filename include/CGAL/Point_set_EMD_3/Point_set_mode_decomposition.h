@@ -113,7 +113,13 @@ public:
      `CGAL::compute_structure_measure()`), `solver_tolerance` (default 1e-6: relative
      residual of the iterative envelope solves; measured against the exact direct solve,
      a relative 2-norm difference of about 1e-6 to 1.5e-5, documented bound 1e-4 and
-     tested; 1e-8 gives about 1e-8 and costs about 30 % more envelope iterations).
+     tested; 1e-8 gives about 1e-8 and costs about 30 % more envelope iterations). The
+     envelope errors of one level enter the signal of the next: against solves to
+     1e-10, the default gave on a cloud of 16805 points with 10 IMFs IMFs within a
+     relative 2-norm difference of 7e-6 (the first) to 4.6e-4, the residue within
+     1.9e-5 and the points reconstructed from it within 3.4e-5 h (tested on a noisy cube
+     with 6 IMFs); 1e-5 gave up to 1.3e-2, 9.6e-4 and 2.8e-3 h, and 1e-4 changed the
+     late IMFs completely.
 
      \return `true` on completion, `false` if the callback cancelled.
      \throw Invalid_input as the foundation functions, and for out-of-range parameters.
