@@ -456,8 +456,11 @@ int main(int argc, char** argv)
       auto maxerr = [&](const Eigen::MatrixXd& A, const Eigen::MatrixXd& B) {
         return (A - B).cwiseAbs().maxCoeff() / std::sqrt(4. * M_PI / double(n)); // / spacing
       };
-      std::printf("  Reconstruction tau=%.3gd iterative (tol %.0e, coarse %ld): setup %.2fs  solve(3) %.3fs it %d conv %d"
-                  "  relerr %.2e maxerr/spacing %.2e\n", tau_rel, recon_tol, long(RI.coarse_size()), ti, t2,
+      // no point coordinates here: point Jacobi where the package would use block Jacobi
+      std::printf("  Reconstruction tau=%.3gd iterative (tol %.0e, %s, coarse %ld): setup %.2fs  solve(3) %.3fs it %d conv %d"
+                  "  relerr %.2e maxerr/spacing %.2e\n", tau_rel, recon_tol,
+                  RI.uses_block_jacobi() ? "block Jacobi" : RI.uses_jacobi() ? "Jacobi" : "two-level",
+                  long(RI.coarse_size()), ti, t2,
                   r1.iterations, int(r1.success), relerr(UI, UF), maxerr(UI, UF));
       std::printf("      re-synthesis warm %.3fs it %d relerr %.2e | cold %.3fs it %d relerr %.2e\n",
                   t3, r2.iterations, relerr(UI2, UF2), t4, r3.iterations, relerr(UI3, UF2));

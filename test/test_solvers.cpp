@@ -118,7 +118,17 @@ static void test_envelope_and_reconstruction_accuracy()
   const Eigen::MatrixXd rhs = P.reconstruction_rhs();
   const Eigen::MatrixXd Ue = factorised.solve(rhs), Ui = iterative.solve(rhs, nullptr);
   const double rel = (Ue - Ui).norm() / Ue.norm();
+  check(iterative.uses_jacobi() && !iterative.uses_block_jacobi(),
+        "  without coordinates, tau = 0.1 s: point Jacobi (blocks need the Morton order)");
   check(rel < 1e-6, "Eq. 12: PCG vs factorised (rel.)", rel);
+  EI::Reconstruction_solver_options two_level;
+  two_level.block_jacobi_threshold = 0.;
+  EI::Reconstruction_solver iterative_two_level(L, tau, EI::Reconstruction_mode::Iterative, two_level);
+  const Eigen::MatrixXd Ut = iterative_two_level.solve(rhs, nullptr);
+  check(!iterative_two_level.uses_jacobi() && iterative_two_level.coarse_size() > 0 &&
+          (Ue - Ut).norm() / Ue.norm() < 1e-6,
+        "Eq. 12 without coordinates, two-level (block_jacobi_threshold = 0): PCG vs factorised (rel.)",
+        (Ue - Ut).norm() / Ue.norm());
   // The class: iterative first reconstruction, then exact after prepare_resynthesis().
   const std::vector<double> r = d.residue();
   const std::vector<Eigen::Vector3d> p_iterative = d.reconstruct(r);
@@ -418,6 +428,35 @@ static void test_block_smoother()
   check((Uw - Uw_exact).norm() / Uw_exact.norm() < 1e-6,
         "Eq. 12: block Jacobi, warm-started re-solve vs factorised (rel.)",
         (Uw - Uw_exact).norm() / Uw_exact.norm());
+
+  // Fewer points than a block: the one block is the whole system, its inverse (float)
+  // nearly exact, so CG needs at most a few steps.
+  {
+    std::vector<Point_with_normal> patch = sample_plane_grid(4, 5, 0.1, 0.3, 9);
+    add_gaussian_noise(patch, 0.01, 10);
+    Indexed_cloud c(patch);
+    const Eigen::SparseMatrix<double> Ls = CGAL::point_set_laplacian_matrix<CGAL::Sequential_tag>(
+      c.indices, 8, CGAL::parameters::point_map(c.point_map()));
+    double mean_abs = 0;
+    for (Eigen::Index i = 0; i < Ls.rows(); ++i) mean_abs += std::abs(Ls.coeff(i, i));
+    mean_abs /= double(Ls.rows());
+    std::vector<Eigen::Vector3d> xyz;
+    for (const Point_with_normal& p : patch) xyz.emplace_back(p.first.x(), p.first.y(), p.first.z());
+    const double tau_s = 0.1 * mean_abs;
+    EI::Reconstruction_solver small(Ls, tau_s, EI::Reconstruction_mode::Iterative,
+                                    EI::Reconstruction_solver_options(), &xyz),
+      small_exact(Ls, tau_s);
+    Eigen::MatrixXd B(Ls.rows(), 3);
+    for (Eigen::Index i = 0; i < B.rows(); ++i)
+      B.row(i) << std::sin(1.0 + double(i)), std::cos(2.0 * double(i)), double(i % 3) - 1.0;
+    B *= mean_abs;
+    const Eigen::MatrixXd Us = small.solve(B), Use = small_exact.solve(B);
+    check(small.uses_block_jacobi() && small.last_report().success && small.last_report().iterations <= 3,
+          "Eq. 12, 20 points (one block): block Jacobi converges in at most 3 steps",
+          small.last_report().iterations);
+    check((Us - Use).norm() / Use.norm() < 1e-6, "  and matches the factorisation (rel.)",
+          (Us - Use).norm() / Use.norm());
+  }
 }
 
 static void test_smoothing_invariance_and_tags()
@@ -657,13 +696,14 @@ static void test_lanczos_ritz_values()
 // decomposition with solves to 1e-11 (a relative difference of about 1e-10 to the
 // exact solves): the envelope errors of one level enter the signal of the next, so the
 // bound on each envelope (1e-4, tested above) is not by itself a bound on the IMFs.
+// The reconstruction solves to its own tolerance (1e-8) in both runs.
 // Bounds (about 5x what this cube measures: IMFs 5.3e-5, residue 4.6e-6, points
 // 6.5e-6 h): the same number of IMFs, every IMF within a relative 2-norm difference of
 // 2.5e-4, the residue within 2.5e-5, the points reconstructed from the residue within
 // 3e-5 h.  Solves 10x looser (1e-5) exceed all three (measured 6.0e-4, 3.9e-5,
-// 5.5e-5 h); on the Table 1 cloud of 16805 points with 10 IMFs the default gives IMFs
-// within 7e-6 to 4.6e-4, the residue 1.9e-5, the points 3.4e-5 h (documented in
-// Point_set_mode_decomposition).
+// 5.5e-5 h); on the Table 1 cloud of 16805 points with 10 IMFs the default gave,
+// against solves to 1e-10, IMFs within 7e-6 to 4.6e-4, the residue 1.9e-5, the points
+// 3.4e-5 h (documented in Point_set_mode_decomposition).
 static void test_decomposition_against_tight_solves()
 {
   std::cout << "Decomposition at the default solver tolerance against tight solves" << std::endl;

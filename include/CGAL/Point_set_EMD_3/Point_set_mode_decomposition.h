@@ -68,16 +68,17 @@ namespace Point_set_EMD_3 {
    signal, as a displacement P' = P + U from the points (exact under translation).
    (LᵀL + (τ s)² I) U = Lᵀ(diag(f') N - L P) is solved by conjugate gradients with a
    preconditioner built once, at the first call: for τ >= about 0.07 (the default 0.1)
-   the exact inverses of the system on patches of 24 points, and for τ >= about 0.23
+   the exact inverses of the system on patches of 24 points, and for τ >= about 0.24
    (e.g. the 0.5 of `emd_smooth_point_set()`) Jacobi alone: the shift then keeps the
    system well conditioned and no coarse space is worth its set-up; below 0.07 a
-   two-level preconditioner. The solve runs to a relative residual of 1e-8 (measured
-   relative to the exact factorised solve: 2e-7 to 2.5e-7 with the one-level
-   preconditioners, 2e-8 to 9e-8 with the two-level one), each call starting from the
-   previous solution. A user who will try many coefficients φ
-   (Eq. 23) calls `prepare_resynthesis()` once: the system is then factorised and
-   every reconstruction is a pair of triangular solves, without a new decomposition
-   or factorisation. If the iterations do not converge, the system is factorised
+   two-level preconditioner. (The choice compares τ² with the mean diagonal of LᵀL,
+   measured at about 1.2 (mean |L_ii|)² on noisy scans, hence the approximate values.)
+   The solve runs to a relative residual of 1e-8 (measured relative to the exact
+   factorised solve: 2e-7 to 2.5e-7 with the one-level preconditioners, 2e-8 to 9e-8
+   with the two-level one), each call starting from the previous solution. A user who
+   will try many coefficients φ (Eq. 23) calls `prepare_resynthesis()` once: the
+   system is then factorised and every reconstruction is a pair of triangular solves,
+   without a new decomposition or factorisation. If the iterations do not converge, the system is factorised
    once and solved exactly. One object must not reconstruct from several threads at
    once.
 

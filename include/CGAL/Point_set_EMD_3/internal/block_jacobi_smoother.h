@@ -1,7 +1,8 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
 //
 // Block-Jacobi smoother for the two-level preconditioners of the envelope systems
-// (biharmonic interpolation, Eq. 9 and Eq. 18-19) and of the reconstruction (Eq. 12):
+// (biharmonic interpolation, Eq. 9 and Eq. 18-19) and of the reconstruction (Eq. 12),
+// and the one-level block-Jacobi preconditioner of the reconstruction at a moderate τ:
 // the exact inverse of Ã = (LᵀL)_FF + diag(d) on small patches of consecutive points.
 // Internal header: users never include it directly.
 
@@ -22,6 +23,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstddef>
+#include <stdexcept>
 #include <vector>
 
 namespace CGAL {
@@ -113,12 +115,13 @@ public:
   {
     std::vector<double>().swap(m_block);
   }
+  bool has_assembled_blocks() const { return m_n == 0 || !m_block.empty(); }
 
   /// The blocks of slot `slot` (0 or 1) for the anchors `is_anchor` (size n) and the free
   /// diagonal `d` (size n, or empty).  Concurrent calls must use different slots.
   void set_anchors(const std::vector<char>& is_anchor, const Eigen::VectorXd& d, int slot)
   {
-    CGAL_assertion(!m_block.empty() || m_n == 0);
+    require_assembled_blocks();
     Column& col = m_column[slot];
     const std::size_t ng = groups(), s2 = std::size_t(m_size) * std::size_t(m_size);
     col.own.assign(ng, 0);
@@ -184,7 +187,7 @@ public:
   /// x ↦ B x with the anchor-free blocks (for the damping estimate), one column.
   void multiply_blocks(const Eigen::VectorXd& x, Eigen::VectorXd& y) const
   {
-    CGAL_assertion(!m_block.empty() || m_n == 0);
+    require_assembled_blocks();
     y.resize(m_n);
     const std::size_t s2 = std::size_t(m_size) * std::size_t(m_size);
     for_each_block([&](std::size_t g, Eigen::Index b, int s) {
@@ -209,6 +212,12 @@ private:
   };
 
   std::size_t groups() const { return std::size_t((m_n + m_size - 1) / m_size); }
+
+  void require_assembled_blocks() const
+  {
+    if(!has_assembled_blocks())
+      throw std::logic_error("Block_jacobi_smoother: the assembled blocks were discarded");
+  }
 
   // body(g, b, s) for every block g (rows [b, b + s)), in parallel chunks.
   template <class Body>

@@ -1914,7 +1914,9 @@ public:
       return (m_iterative_set_up && m_iterative_ok) ? Eigen::Success : Eigen::NumericalIssue;
     return m_cholesky.info();
   }
-  /// Iterative: true if the Jacobi preconditioner was chosen (see `jacobi_threshold`).
+  /// Iterative: true if the Jacobi preconditioner was chosen (see `jacobi_threshold`;
+  /// also below it, at a τ that asks for block Jacobi, when no point coordinates were
+  /// given or a block could not be inverted).
   bool uses_jacobi() const { return m_jacobi; }
   /// Iterative: true if the one-level block-Jacobi preconditioner was chosen (see
   /// `block_jacobi_threshold`).
