@@ -78,9 +78,9 @@ namespace Point_set_EMD_3 {
    with the two-level one), each call starting from the previous solution. A user who
    will try many coefficients φ (Eq. 23) calls `prepare_resynthesis()` once: the
    system is then factorised and every reconstruction is a pair of triangular solves,
-   without a new decomposition or factorisation. If the iterations do not converge, the system is factorised
-   once and solved exactly. One object must not reconstruct from several threads at
-   once.
+   without a new decomposition or factorisation. If the iterations do not converge,
+   the system is factorised once and solved exactly. One object must not reconstruct
+   from several threads at once.
 
    \tparam ConcurrencyTag `CGAL::Sequential_tag` or `CGAL::Parallel_tag`.
 */

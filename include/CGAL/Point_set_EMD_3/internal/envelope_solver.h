@@ -1720,9 +1720,9 @@ enum class Reconstruction_mode
   /// (coarse space over the graph of L) when τ is small, with block Jacobi alone for a
   /// moderate τ (the class default) and with point Jacobi alone when τ is large (see
   /// `Reconstruction_solver_options::block_jacobi_threshold` and `jacobi_threshold`);
-  /// set up in the constructor.  The
-  /// factorisation is only made if the factorised path is asked for
-  /// (`solve_factorized()`, `factorize()`) or PCG fails with `factorized_fallback`.
+  /// set up in the constructor.  The factorisation is only made if the factorised path
+  /// is asked for (`solve_factorized()`, `factorize()`) or PCG fails with
+  /// `factorized_fallback`.
   Iterative
 };
 
