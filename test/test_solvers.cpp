@@ -35,6 +35,15 @@ namespace EI = CGAL::Point_set_EMD_3::internal;
 
 static const unsigned int k = 15;
 
+// mean |L_ii|: the scale of τ and μ (Point_set_mode_decomposition's s).
+static double mean_abs_diagonal(const Eigen::SparseMatrix<double>& L)
+{
+  double sum = 0;
+  for (Eigen::Index i = 0; i < L.rows(); ++i)
+    sum += std::abs(L.coeff(i, i));
+  return L.rows() > 0 ? sum / double(L.rows()) : 0.0;
+}
+
 // The common input of the solver tests: a noisy torus, its decomposition (1 IMF), the
 // isotropic L, the neighbourhoods, the signal and its extrema, the coordinates.
 struct Solver_problem
@@ -66,9 +75,7 @@ struct Solver_problem
     EI::find_extrema(nb, f, maxima, minima);
     for (std::size_t i = 0; i < n; ++i)
       xyz.emplace_back(pwn[i].first.x(), pwn[i].first.y(), pwn[i].first.z());
-    for (Eigen::Index i = 0; i < L.rows(); ++i)
-      mean_diag += std::abs(L.coeff(i, i));
-    mean_diag /= double(n);
+    mean_diag = mean_abs_diagonal(L);
   }
   std::size_t size() const { return std::size_t(f.size()); }
   // An n x 3 right-hand side for Eq. 12 (no structure, scaled like L).
@@ -437,9 +444,7 @@ static void test_block_smoother()
     Indexed_cloud c(patch);
     const Eigen::SparseMatrix<double> Ls = CGAL::point_set_laplacian_matrix<CGAL::Sequential_tag>(
       c.indices, 8, CGAL::parameters::point_map(c.point_map()));
-    double mean_abs = 0;
-    for (Eigen::Index i = 0; i < Ls.rows(); ++i) mean_abs += std::abs(Ls.coeff(i, i));
-    mean_abs /= double(Ls.rows());
+    const double mean_abs = mean_abs_diagonal(Ls);
     std::vector<Eigen::Vector3d> xyz;
     for (const Point_with_normal& p : patch) xyz.emplace_back(p.first.x(), p.first.y(), p.first.z());
     const double tau_s = 0.1 * mean_abs;
