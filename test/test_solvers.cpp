@@ -307,6 +307,44 @@ static std::vector<Point> smoothed(std::vector<Point_with_normal> pwn, bool para
   return c.points;
 }
 
+// The ordering of the coarse factor: the cheaper (by `coarse_factor_cost()`) of the
+// backend's default and METIS, on a cloud large enough (about 55k points, the coarse
+// space of the package: Morton order, linear coarse functions) for METIS to win.
+static void test_coarse_ordering()
+{
+  std::cout << "Ordering of the coarse factor" << std::endl;
+  std::vector<Point_with_normal> pwn = sample_torus(1.0, 0.4, 0.017);
+  Indexed_cloud c(pwn);
+  std::vector<Eigen::Vector3d> xyz;
+  for (const Point_with_normal& p : pwn) xyz.emplace_back(p.first.x(), p.first.y(), p.first.z());
+  const EI::Locality_order order(xyz);
+  const Eigen::SparseMatrix<double> L = order.permute_matrix(CGAL::point_set_laplacian_matrix<CGAL::Parallel_tag>(
+    c.indices, k, CGAL::parameters::point_map(c.point_map())));
+  const std::vector<Eigen::Vector3d> ordered = order.values_to_internal(xyz);
+  const Eigen::Index n = L.rows();
+  std::vector<std::size_t> adj_ptr(std::size_t(n) + 1), adj;
+  for (Eigen::Index i = 0; i < n; ++i) {
+    for (Eigen::SparseMatrix<double>::InnerIterator it(L, i); it; ++it)
+      if (it.row() != i) adj.push_back(std::size_t(it.row()));
+    adj_ptr[std::size_t(i) + 1] = adj.size();
+  }
+  EI::Two_level_preconditioner tl;
+  check(tl.build(L, adj_ptr, adj, EI::Two_level_settings(), &ordered), "the coarse space is built");
+  typedef EI::Two_level_preconditioner TL;
+  EI::Sparse_cholesky by_default(EI::Cholesky_ordering::Automatic), by_metis(EI::Cholesky_ordering::METIS);
+  const bool analysed = by_default.analyze(tl.coarse_pattern());
+  const double chosen = TL::coarse_factor_cost(tl.coarse_cholesky());
+  const double cost_default = TL::coarse_factor_cost(by_default);
+  const bool metis = by_metis.analyze(tl.coarse_pattern()) && TL::coarse_factor_cost(by_metis) > 0.;
+  const double cost_metis = metis ? TL::coarse_factor_cost(by_metis) : cost_default;
+  std::cout << "    " << n << " points, " << tl.coarse_size() << " coarse unknowns; cost (flops + 140 x entries): default "
+            << cost_default << ", METIS " << (metis ? cost_metis : -1.) << ", chosen " << chosen << std::endl;
+  check(analysed && chosen == std::min(cost_default, cost_metis),
+        "coarse factor: the cheaper ordering (chosen / cheapest)", chosen / std::min(cost_default, cost_metis));
+  if (metis && cost_default > 0.)
+    check(cost_metis < cost_default, "on this cloud METIS is the cheaper (METIS / default)", cost_metis / cost_default);
+}
+
 // The block-Jacobi smoother of the envelope preconditioner (blocks of consecutive
 // points in the Morton order): its damping estimate against the exact largest
 // eigenvalue of B⁻¹LᵀL (dense generalized eigenproblem on a small cloud), and its
@@ -759,6 +797,7 @@ int main()
   test_envelope_and_reconstruction_accuracy();
   test_solvers_with_coordinates();
   test_block_smoother();
+  test_coarse_ordering();
   test_smoothing_invariance_and_tags();
   test_blas_threads_during_decomposition();
   return finish("test_solvers");

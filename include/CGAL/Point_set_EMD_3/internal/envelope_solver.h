@@ -567,16 +567,13 @@ public:
     bool ok = scatter(base, 1., m_base, false) && scatter(ptp, 1., m_ptp, false);
     m_diag_pos.resize(std::size_t(nc));
     for(Eigen::Index j = 0; j < nc; ++j) m_diag_pos[std::size_t(j)] = find(j, j);
-    // CHOLMOD's default (AMD, or METIS when AMD fills much): 25 % less fill than AMD
-    // alone on the coarse matrices measured at 166k points
     m_work[0] = Workspace();
     m_work[1] = Workspace();
-    m_work[0].coarse = Sparse_cholesky(Cholesky_ordering::Automatic);
     m_work[0].matrix = m_pattern;
-    m_built = ok && m_work[0].coarse.analyze(m_pattern);
+    m_built = ok && analyze_coarse_pattern(m_pattern, m_work[0].coarse);
     m_work[0].ready = m_built;
 #ifdef CGAL_POINT_SET_EMD_3_TRACE_SOLVES
-    std::fprintf(stderr, "coarse pattern nnz %ld factor nnz %.0f; build total %.3f s\n", long(m_pattern.nonZeros()), m_work[0].coarse.factor_nonzeros(), std::chrono::duration<double>(std::chrono::steady_clock::now() - tb0).count());
+    std::fprintf(stderr, "coarse n %ld, pattern nnz %ld, factor nnz %.0f, flops %.3g; build total %.3f s\n", long(nc), long(m_pattern.nonZeros()), m_work[0].coarse.factor_nonzeros(), m_work[0].coarse.factor_flops(), std::chrono::duration<double>(std::chrono::steady_clock::now() - tb0).count());
 #endif
     return m_built;
   }
@@ -805,6 +802,21 @@ public:
   const SpMat& prolongation() const { return m_P; }
   bool built() const { return m_built; }
   const Sparse_cholesky& coarse_cholesky() const { return m_work[0].coarse; }
+  /// The upper triangle of the coarse matrices' common pattern.
+  const SpMat& coarse_pattern() const { return m_pattern; }
+
+  /// About the PCG iteration count of one envelope (30-45 measured on the Table 1 clouds).
+  static constexpr double coarse_solves_per_factorisation = 35.;
+
+  /// The arithmetic of one numeric factorisation of `chol` and of the
+  /// `coarse_solves_per_factorisation` solves that follow it (4 flops per factor entry
+  /// each); -1 if the backend does not say.
+  static double coarse_factor_cost(const Sparse_cholesky& chol)
+  {
+    const double fl = chol.factor_flops(), lnz = chol.factor_nonzeros();
+    if(!(fl >= 0.) || !(lnz >= 0.)) return -1.;
+    return fl + coarse_solves_per_factorisation * 4. * lnz;
+  }
 
 private:
   // The per-solve state: coarse matrix values and factor, work vectors.
@@ -911,6 +923,30 @@ private:
     for(Eigen::Index j = 0; j < nc; ++j) vals[m_diag_pos[std::size_t(j)]] += 1e-12 * dmax;
     std::copy(vals.begin(), vals.end(), w.matrix.valuePtr());
     return w.coarse.factorize(w.matrix);
+  }
+
+  /// Symbolic analysis of the coarse pattern with the cheaper of two orderings: the
+  /// backend's default (CHOLMOD: AMD, with METIS tried only when AMD's factor needs at
+  /// least 500 flops per entry and has 5 times the entries of the matrix; the coarse
+  /// matrices measured need 140-440) and METIS nested dissection.  The coarse matrix
+  /// is factorised twice per decomposition level and solved some 35 times per
+  /// factorisation, so the choice is made on `coarse_factor_cost()`.  Measured on the
+  /// Table 1 clouds (flops, factor entries):
+  /// 16805 points AMD 1.77e7 / 129k, METIS 1.77e7 / 133k (AMD kept); 69827 points AMD
+  /// 2.61e8 / 913k, METIS 2.05e8 / 857k; 165954 points AMD 1.30e9 / 2.97M, METIS
+  /// 8.5e8 / 2.56M.  Without METIS (or with the Eigen fallback) the default stays.
+  static bool analyze_coarse_pattern(const SpMat& pattern, Sparse_cholesky& chol)
+  {
+    chol = Sparse_cholesky(Cholesky_ordering::Automatic);
+    if(!chol.analyze(pattern)) return false;
+    const double cost_default = coarse_factor_cost(chol);
+    if(!(cost_default > 0.)) return true;
+    Sparse_cholesky metis(Cholesky_ordering::METIS);
+    if(metis.analyze(pattern)) {
+      const double cost_metis = coarse_factor_cost(metis);
+      if(cost_metis > 0. && cost_metis < cost_default) chol = std::move(metis);
+    }
+    return true;
   }
 
   std::size_t find(Eigen::Index i, Eigen::Index j) const
