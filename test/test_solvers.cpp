@@ -307,29 +307,47 @@ static std::vector<Point> smoothed(std::vector<Point_with_normal> pwn, bool para
   return c.points;
 }
 
+// A cloud's Laplacian in the Morton order, as the solvers use it (blocks of consecutive
+// points are patches), the points in that order, and the aggregation graph: the pattern
+// of L's columns without the diagonal.
+struct Morton_laplacian
+{
+  std::vector<Eigen::Vector3d> points;
+  Eigen::SparseMatrix<double> L;
+  std::vector<std::size_t> adj_ptr, adj;
+
+  template <typename Tag>
+  static Morton_laplacian build(const std::vector<Point_with_normal>& pwn)
+  {
+    Morton_laplacian m;
+    Indexed_cloud c(pwn);
+    std::vector<Eigen::Vector3d> xyz;
+    for (const Point_with_normal& p : pwn) xyz.emplace_back(p.first.x(), p.first.y(), p.first.z());
+    const EI::Locality_order order(xyz);
+    m.L = order.permute_matrix(CGAL::point_set_laplacian_matrix<Tag>(c.indices, k,
+                                                                     CGAL::parameters::point_map(c.point_map())));
+    m.points = order.values_to_internal(xyz);
+    const Eigen::Index n = m.L.rows();
+    m.adj_ptr.assign(std::size_t(n) + 1, 0);
+    for (Eigen::Index i = 0; i < n; ++i) {
+      for (Eigen::SparseMatrix<double>::InnerIterator it(m.L, i); it; ++it)
+        if (it.row() != i) m.adj.push_back(std::size_t(it.row()));
+      m.adj_ptr[std::size_t(i) + 1] = m.adj.size();
+    }
+    return m;
+  }
+};
+
 // The ordering of the coarse factor: the cheaper (by `coarse_factor_cost()`) of the
 // backend's default and METIS, on a cloud large enough (about 55k points, the coarse
 // space of the package: Morton order, linear coarse functions) for METIS to win.
 static void test_coarse_ordering()
 {
   std::cout << "Ordering of the coarse factor" << std::endl;
-  std::vector<Point_with_normal> pwn = sample_torus(1.0, 0.4, 0.017);
-  Indexed_cloud c(pwn);
-  std::vector<Eigen::Vector3d> xyz;
-  for (const Point_with_normal& p : pwn) xyz.emplace_back(p.first.x(), p.first.y(), p.first.z());
-  const EI::Locality_order order(xyz);
-  const Eigen::SparseMatrix<double> L = order.permute_matrix(CGAL::point_set_laplacian_matrix<CGAL::Parallel_tag>(
-    c.indices, k, CGAL::parameters::point_map(c.point_map())));
-  const std::vector<Eigen::Vector3d> ordered = order.values_to_internal(xyz);
-  const Eigen::Index n = L.rows();
-  std::vector<std::size_t> adj_ptr(std::size_t(n) + 1), adj;
-  for (Eigen::Index i = 0; i < n; ++i) {
-    for (Eigen::SparseMatrix<double>::InnerIterator it(L, i); it; ++it)
-      if (it.row() != i) adj.push_back(std::size_t(it.row()));
-    adj_ptr[std::size_t(i) + 1] = adj.size();
-  }
+  const Morton_laplacian M = Morton_laplacian::build<CGAL::Parallel_tag>(sample_torus(1.0, 0.4, 0.017));
+  const Eigen::Index n = M.L.rows();
   EI::Two_level_preconditioner tl;
-  check(tl.build(L, adj_ptr, adj, EI::Two_level_settings(), &ordered), "the coarse space is built");
+  check(tl.build(M.L, M.adj_ptr, M.adj, EI::Two_level_settings(), &M.points), "the coarse space is built");
   typedef EI::Two_level_preconditioner TL;
   EI::Sparse_cholesky by_default(EI::Cholesky_ordering::Automatic), by_metis(EI::Cholesky_ordering::METIS);
   const bool analysed = by_default.analyze(tl.coarse_pattern());
@@ -355,20 +373,11 @@ static void test_block_smoother()
   {
     std::vector<Point_with_normal> pwn = sample_torus(1.0, 0.4, 0.085);
     add_gaussian_noise(pwn, 0.01, 5);
-    Indexed_cloud c(pwn);
-    std::vector<Eigen::Vector3d> xyz;
-    for (const Point_with_normal& p : pwn) xyz.emplace_back(p.first.x(), p.first.y(), p.first.z());
-    // in the Morton order, as the solvers use it: blocks of consecutive points are patches
-    const EI::Locality_order order(xyz);
-    const Eigen::SparseMatrix<double> L = order.permute_matrix(CGAL::point_set_laplacian_matrix<CGAL::Sequential_tag>(
-      c.indices, k, CGAL::parameters::point_map(c.point_map())));
+    const Morton_laplacian M = Morton_laplacian::build<CGAL::Sequential_tag>(pwn);
+    const Eigen::SparseMatrix<double>& L = M.L;
     const Eigen::Index n = L.rows();
-    std::vector<std::size_t> adj_ptr(std::size_t(n) + 1), adj; // aggregation graph: the pattern of L's columns
-    for (Eigen::Index i = 0; i < n; ++i) {
-      for (Eigen::SparseMatrix<double>::InnerIterator it(L, i); it; ++it)
-        if (it.row() != i) adj.push_back(std::size_t(it.row()));
-      adj_ptr[std::size_t(i) + 1] = adj.size();
-    }
+    const std::vector<std::size_t>& adj_ptr = M.adj_ptr;
+    const std::vector<std::size_t>& adj = M.adj;
     const int block = 24;
     EI::Two_level_preconditioner tl;
     EI::Two_level_settings settings;
