@@ -19,9 +19,7 @@ static void test_feature_points()
 {
   std::cout << "Feature points (Section 5.2, defaults d = 10, t = 4) on a noisy cube" << std::endl;
   const double side = 2.0, h = cube_grid_spacing(side, 0.05);
-  std::vector<Point_with_normal> pwn = sample_cube(side, 0.05);
-  add_gaussian_noise(pwn, 0.1 * h, 17);
-  Indexed_cloud c(pwn);
+  Indexed_cloud c(noisy_cube(side, 0.05, 0.1 * h, 17));
   std::vector<std::size_t> features;
   CGAL::emd_detect_feature_points<CGAL::Sequential_tag>(c.indices, k, std::back_inserter(features),
     CGAL::parameters::point_map(c.point_map()));

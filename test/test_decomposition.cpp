@@ -37,9 +37,7 @@ static void test_exactness_and_reconstruction()
 {
   std::cout << "Eq. 5 exactness and reconstruction with f' = f" << std::endl;
   const double side = 2.0, h = cube_grid_spacing(side, 0.05);
-  std::vector<Point_with_normal> pwn = sample_cube(side, 0.05);
-  add_gaussian_noise(pwn, 0.5 * h, 9);
-  Indexed_cloud c(pwn);
+  Indexed_cloud c(noisy_cube(side, 0.05, 0.5 * h, 9));
   for (auto algorithm : {EMD::Decomposition_algorithm::MESH_FREE_EMD,
                          EMD::Decomposition_algorithm::FEATURE_PRESERVING_EMD}) {
     const bool fp = algorithm == EMD::Decomposition_algorithm::FEATURE_PRESERVING_EMD;

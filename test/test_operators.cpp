@@ -217,9 +217,7 @@ static void test_sequential_equals_parallel()
 {
   std::cout << "Sequential_tag and Parallel_tag agree" << std::endl;
 #ifdef CGAL_LINKED_WITH_TBB
-  std::vector<Point_with_normal> pwn = sample_cube(2.0, 0.05);
-  add_gaussian_noise(pwn, 0.02, 5);
-  Indexed_cloud c(pwn);
+  Indexed_cloud c(noisy_cube(2.0, 0.05, 0.02, 5));
   std::vector<double> Ds(c.size()), Dp(c.size()), fs(c.size()), fp(c.size());
   CGAL::compute_structure_measure<CGAL::Sequential_tag>(c.indices, k,
     EMD::parameters::structure_measure_map(CGAL::make_property_map(Ds)).point_map(c.point_map()));

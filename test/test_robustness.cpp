@@ -32,8 +32,7 @@ static Measures measures(Indexed_cloud& c)
 static void test_invariance()
 {
   std::cout << "Scale and translation invariance" << std::endl;
-  std::vector<Point_with_normal> pwn = sample_cube(1.0, 0.04);
-  add_gaussian_noise(pwn, 0.01, 21);
+  const std::vector<Point_with_normal> pwn = noisy_cube(1.0, 0.04, 0.01, 21);
   Indexed_cloud a(pwn), b(pwn);
   const double s = 1000.0;
   for (Point& p : b.points)

@@ -760,9 +760,7 @@ static void test_decomposition_against_tight_solves()
 {
   std::cout << "Decomposition at the default solver tolerance against tight solves" << std::endl;
   const double side = 1.0, h = cube_grid_spacing(side, 0.025);
-  std::vector<Point_with_normal> pwn = sample_cube(side, 0.025);
-  add_gaussian_noise(pwn, 0.5 * h, 41);
-  Indexed_cloud c(pwn);
+  Indexed_cloud c(noisy_cube(side, 0.025, 0.5 * h, 41));
   const std::size_t imfs = 6;
   auto decompose = [&](EMD::Point_set_mode_decomposition<CGAL::Parallel_tag>& d, double tolerance) {
     d.compute(c.indices, k,

@@ -370,6 +370,16 @@ inline void add_gaussian_noise(std::vector<Point_with_normal>& points, double si
   }
 }
 
+/// `sample_cube(side, spacing)` displaced by `add_gaussian_noise(points, sigma, seed)`:
+/// the noisy cube that several test files decompose.
+inline std::vector<Point_with_normal> noisy_cube(double side, double spacing, double sigma,
+                                                 std::uint64_t seed)
+{
+  std::vector<Point_with_normal> points = sample_cube(side, spacing);
+  add_gaussian_noise(points, sigma, seed);
+  return points;
+}
+
 // ---------------------------------------------------------------------------
 // Exact unsigned distances to the surfaces
 
