@@ -189,7 +189,7 @@ public:
 
     // Commit: only now does the object change.
     m_geometry = geometry;
-    m_L = L;
+    m_L.swap(L); // not an assignment: Eigen 3.4's SparseMatrix would copy
     m_normals = std::move(normals);
     m_signal = std::move(f);
     m_structure_measure = std::move(D);

@@ -43,6 +43,15 @@ typedef Eigen::SparseMatrix<double, Eigen::RowMajor, int> Sp_row_matrix;
 /// n x r block of vectors, row-major so that one sparse row meets all r columns at once.
 typedef Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> Row_block;
 
+/// `target = value` without a copy: Eigen 3.4's SparseMatrix has no move operations, so
+/// assigning a temporary copies its arrays into fresh memory (at 250k points, the
+/// copies of L were a third of the page faults of `emd_smooth_point_set`).
+template <class Sparse>
+void assign_by_swap(Sparse& target, Sparse&& value)
+{
+  target.swap(value);
+}
+
 /// The arrays of a compressed row-major sparse matrix, not owned.  A compressed
 /// column-major A has the arrays of Aᵀ in row-major storage, so its transpose can be
 /// multiplied without a copy (`transposed_csr()`): at 1M points a copy of L costs about
@@ -549,11 +558,11 @@ public:
     const auto tb1 = std::chrono::steady_clock::now();
     std::fprintf(stderr, "build: aggregate+smooth %.3f s\n", std::chrono::duration<double>(tb1 - tb0).count());
 #endif
-    m_P = P;
-    m_Pr = Sp_row_matrix(m_P);
-    m_Pt = Sp_row_matrix(m_P.transpose());
+    m_P.swap(P); // swap, not assignment: Eigen 3.4's SparseMatrix has no move operations
+    assign_by_swap(m_Pr, Sp_row_matrix(m_P));
+    assign_by_swap(m_Pt, Sp_row_matrix(m_P.transpose()));
     const SpMat C = L * m_P;
-    m_Cr = Sp_row_matrix(C);
+    assign_by_swap(m_Cr, Sp_row_matrix(C));
     const Eigen::Index nc = m_P.cols();
     const SpMat base = SpMat(C.transpose() * C);
     const SpMat ptp = SpMat(m_P.transpose() * m_P);
@@ -1256,7 +1265,7 @@ public:
 #ifdef CGAL_POINT_SET_EMD_3_TRACE_SOLVES
     const auto tc1 = std::chrono::steady_clock::now();
 #endif
-    m_L = m_order.permute_matrix(L, options.parallel);
+    assign_by_swap(m_L, m_order.permute_matrix(L, options.parallel));
 #ifdef CGAL_POINT_SET_EMD_3_TRACE_SOLVES
     const auto tc2 = std::chrono::steady_clock::now();
 #endif
@@ -1264,7 +1273,7 @@ public:
     std::vector<Eigen::Vector3d> ordered_points =
       (points != nullptr) ? m_order.values_to_internal(*points) : std::vector<Eigen::Vector3d>();
     m_L.makeCompressed();
-    m_Lr = Sp_row_matrix(m_L);         // L, row-major; Lᵀ is read from the arrays of m_L
+    assign_by_swap(m_Lr, Sp_row_matrix(m_L)); // L, row-major; Lᵀ is read from the arrays of m_L
 
     m_diagA = Eigen::VectorXd::Zero(n); // diag(LᵀL) = squared column norms of L
     for(Eigen::Index j = 0; j < n; ++j)
@@ -1285,7 +1294,7 @@ public:
       m_ordered_points = std::move(ordered_points); // for the coarse space, built on first need
       return;
     }
-    m_Aupper = normal_matrix_upper();
+    assign_by_swap(m_Aupper, normal_matrix_upper());
     if(options.strategy == Envelope_strategy::PCG_shifted_cholesky)
       setup_preconditioner();
     if(options.strategy == Envelope_strategy::Direct)
@@ -1464,7 +1473,7 @@ private:
        m_options.strategy != Envelope_strategy::Direct) {
       if(!m_direct_ready) {
         if(m_Aupper.size() == 0)
-          m_Aupper = normal_matrix_upper();
+          assign_by_swap(m_Aupper, normal_matrix_upper());
         setup_direct();
       }
       const int its = report.iterations;
@@ -1854,7 +1863,7 @@ public:
     if(mode == Reconstruction_mode::Factorized)
       factorize();
     else {
-      m_L = std::move(Li);
+      m_L.swap(Li);
       setup_iterative();
     }
   }
@@ -1986,7 +1995,7 @@ private:
   bool setup_iterative_lazily() const
   {
     if(!m_iterative_set_up) {
-      m_L = SpMat(m_Lt.transpose());
+      assign_by_swap(m_L, SpMat(m_Lt.transpose()));
       m_L.makeCompressed();
       setup_iterative();
     }

@@ -76,7 +76,13 @@ public:
   /// sorted: O(nnz log(nnz per column)), no triplets.
   SpMat permute_matrix(const SpMat& A, bool parallel = false) const
   {
-    if(is_identity() || A.rows() != A.cols() || std::size_t(A.rows()) != m_old.size()) return A;
+    // One named result for every return (NRVO): Eigen 3.4's SparseMatrix has no move
+    // constructor, and a copy of L costs fresh memory (page faults) and a memcpy.
+    SpMat B;
+    if(is_identity() || A.rows() != A.cols() || std::size_t(A.rows()) != m_old.size()) {
+      B = A;
+      return B;
+    }
     SpMat Ac;
     const SpMat* a = &A;
     if(!A.isCompressed()) { Ac = A; Ac.makeCompressed(); a = &Ac; }
@@ -85,7 +91,7 @@ public:
     const int* ptr = Ar.outerIndexPtr();
     const int* idx = Ar.innerIndexPtr();
     const double* val = Ar.valuePtr();
-    SpMat B(n, n);
+    B.resize(n, n);
     B.resizeNonZeros(Ar.nonZeros());
     int* bptr = B.outerIndexPtr();
     int* bidx = B.innerIndexPtr();
