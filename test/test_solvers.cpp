@@ -21,12 +21,15 @@
 #include <CGAL/Point_set_EMD_3/internal/blas_threads.h>
 #include <CGAL/Point_set_EMD_3/internal/decomposition.h>
 #include <CGAL/Point_set_EMD_3/internal/envelope_solver.h>
+#include <CGAL/Point_set_EMD_3/internal/huge_pages.h>
 #include <CGAL/emd_smooth_point_set.h>
 #include <CGAL/point_set_laplacian_matrix.h>
 
 #include <Eigen/SparseCholesky>
 
+#include <algorithm>
 #include <atomic>
+#include <cstdint>
 #include <thread>
 
 using namespace EMD_test;
@@ -689,6 +692,77 @@ static void test_block_cg_chunked_reductions()
 // eigenvalues, two columns, 2n steps (the extreme Ritz values have converged to the
 // extreme eigenvalues; n steps are not enough in floating point), then 8 steps (they
 // bound the spectrum from inside).
+// The arrays of two sparse matrices are the same (compressed, same order, same values).
+template <class A, class B>
+static bool same_arrays(const A& a, const B& b)
+{
+  if (a.rows() != b.rows() || a.cols() != b.cols() || a.nonZeros() != b.nonZeros() ||
+      !a.isCompressed() || !b.isCompressed() || int(A::IsRowMajor) != int(B::IsRowMajor))
+    return false;
+  return std::equal(a.outerIndexPtr(), a.outerIndexPtr() + a.outerSize() + 1, b.outerIndexPtr()) &&
+         std::equal(a.innerIndexPtr(), a.innerIndexPtr() + a.nonZeros(), b.innerIndexPtr()) &&
+         std::equal(a.valuePtr(), a.valuePtr() + a.nonZeros(), b.valuePtr());
+}
+
+// huge_pages.h: the storage conversions and transposes that fill memory advised for
+// huge pages give exactly Eigen's arrays; the helpers give the values asked for.
+static void test_storage_conversions()
+{
+  std::cout << "Sparse storage conversions into advised memory against Eigen's" << std::endl;
+  typedef Eigen::SparseMatrix<double, Eigen::ColMajor, int> Col;
+  typedef Eigen::SparseMatrix<double, Eigen::RowMajor, int> Row;
+  // 300k x 200k, 6 entries per column, some columns empty: 9.6 MB of values (above the
+  // advice threshold), left uncompressed by insert()
+  const Eigen::Index rows = 300000, cols = 200000;
+  Col A(rows, cols);
+  A.reserve(Eigen::VectorXi::Constant(cols, 6));
+  std::uint64_t state = 12345;
+  auto next = [&state]() { state = state * 6364136223846793005ULL + 1442695040888963407ULL; return state >> 17; };
+  for (Eigen::Index j = 0; j < cols; ++j) {
+    if (j % 97 == 0) continue;
+    std::vector<Eigen::Index> r;
+    while (r.size() < 6) {
+      const Eigen::Index i = Eigen::Index(next() % std::uint64_t(rows));
+      if (std::find(r.begin(), r.end(), i) == r.end()) r.push_back(i);
+    }
+    for (Eigen::Index i : r) A.insert(i, j) = double(next() % 1000) / 7.0 - 50.0;
+  }
+  check(!A.isCompressed(), "the test matrix is uncompressed");
+
+  Row R_eigen = A;
+  R_eigen.makeCompressed();
+  Row R;
+  EI::convert_storage_order(A, R);
+  check(same_arrays(R, R_eigen), "column-major to row-major: Eigen's arrays");
+
+  Col C_eigen = R_eigen;
+  Col C;
+  EI::convert_storage_order(R, C);
+  check(same_arrays(C, C_eigen), "row-major to column-major: Eigen's arrays");
+
+  Col T_eigen = A.transpose();
+  T_eigen.makeCompressed();
+  Col T;
+  EI::transpose_matrix(A, T);
+  check(same_arrays(T, T_eigen), "transpose, column-major: Eigen's arrays");
+  Row Tr_eigen = R_eigen.transpose();
+  Tr_eigen.makeCompressed();
+  Row Tr;
+  EI::transpose_matrix(R, Tr);
+  check(same_arrays(Tr, Tr_eigen), "transpose, row-major: Eigen's arrays");
+
+  std::vector<std::size_t> v(3, 7);
+  EI::assign_on_huge_pages(v, std::size_t(2) << 20, std::size_t(5)); // grows: fresh, advised
+  check(v.size() == (std::size_t(2) << 20) && std::all_of(v.begin(), v.end(), [](std::size_t x) { return x == 5; }),
+        "assign_on_huge_pages: size and values");
+  EI::assign_on_huge_pages(v, 10, std::size_t(1)); // shrinks: the same storage
+  check(v.size() == 10 && std::all_of(v.begin(), v.end(), [](std::size_t x) { return x == 1; }),
+        "assign_on_huge_pages to a smaller size");
+  EI::Row_block X;
+  EI::resize_on_huge_pages(X, 1 << 20, 2);
+  check(X.rows() == (1 << 20) && X.cols() == 2, "resize_on_huge_pages: dimensions");
+}
+
 static void test_lanczos_ritz_values()
 {
   std::cout << "Ritz values of the PCG coefficients against a dense eigensolver" << std::endl;
@@ -799,6 +873,7 @@ static void test_decomposition_against_tight_solves()
 int main()
 {
   test_lanczos_ritz_values();
+  test_storage_conversions();
   test_decomposition_against_tight_solves();
   test_block_cg_chunked_reductions();
   test_envelope_and_reconstruction_accuracy();

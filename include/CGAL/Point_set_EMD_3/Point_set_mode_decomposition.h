@@ -12,6 +12,7 @@
 #include <CGAL/Point_set_EMD_3/internal/concurrency.h>
 #include <CGAL/Point_set_EMD_3/internal/decomposition.h>
 #include <CGAL/Point_set_EMD_3/internal/envelope_solver.h>
+#include <CGAL/Point_set_EMD_3/internal/huge_pages.h>
 #include <CGAL/Point_set_EMD_3/internal/normals.h>
 #include <CGAL/Point_set_EMD_3/internal/operators.h>
 #include <CGAL/compute_laplacian_signal.h>
@@ -169,7 +170,7 @@ public:
       internal::Row_matrix LD;
       if (!internal::laplacian<ConcurrencyTag>(*geometry, alpha, D, LD, progress, 0.3, 0.4, &areas))
         return false;
-      L_envelope = LD;
+      internal::convert_storage_order(LD, L_envelope);
     } else {
       L_envelope = L;
     }
@@ -312,8 +313,10 @@ private:
     if (!m_reconstruction) {
       internal::Reconstruction_solver_options options;
       options.parallel = internal::is_parallel<ConcurrencyTag>;
+      Eigen::SparseMatrix<double> L;
+      internal::convert_storage_order(m_L, L);
       m_reconstruction = std::make_unique<internal::Reconstruction_solver>(
-        Eigen::SparseMatrix<double>(m_L), m_tau, internal::Reconstruction_mode::Iterative, options,
+        L, m_tau, internal::Reconstruction_mode::Iterative, options,
         &m_geometry->cloud.local);
       if (m_reconstruction->info() != Eigen::Success) {
         m_reconstruction.reset();

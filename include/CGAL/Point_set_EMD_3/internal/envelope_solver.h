@@ -9,6 +9,7 @@
 
 #include <CGAL/assertions.h>
 #include <CGAL/Point_set_EMD_3/internal/block_jacobi_smoother.h>
+#include <CGAL/Point_set_EMD_3/internal/huge_pages.h>
 #include <CGAL/Point_set_EMD_3/internal/locality.h>
 #include <CGAL/Point_set_EMD_3/internal/sparse_cholesky.h>
 
@@ -392,7 +393,8 @@ Block_PCG_report block_conjugate_gradient(ApplyA&& apply_A, ApplyP&& apply_P, co
   rep.column_iterations.assign(nr, 0);
   rep.lanczos_alpha.assign(nr, {});
   rep.lanczos_beta.assign(nr, {});
-  Row_block R(n, r), Z(n, r), P(n, r), Q(n, r);
+  Row_block R, Z, P, Q;
+  for(Row_block* M : {&R, &Z, &P, &Q}) resize_on_huge_pages(*M, n, r);
   apply_A(X, Q);
   R = B - Q;
   int n_done = 0;
@@ -1273,7 +1275,7 @@ public:
     std::vector<Eigen::Vector3d> ordered_points =
       (points != nullptr) ? m_order.values_to_internal(*points) : std::vector<Eigen::Vector3d>();
     m_L.makeCompressed();
-    assign_by_swap(m_Lr, Sp_row_matrix(m_L)); // L, row-major; Lᵀ is read from the arrays of m_L
+    convert_storage_order(m_L, m_Lr); // L, row-major; Lᵀ is read from the arrays of m_L
 
     m_diagA = Eigen::VectorXd::Zero(n); // diag(LᵀL) = squared column norms of L
     for(Eigen::Index j = 0; j < n; ++j)
@@ -1400,7 +1402,8 @@ private:
     const Eigen::Index n = m_L.rows();
     Envelope_system sys;
     sys.is_anchor.assign(static_cast<std::size_t>(n), 0);
-    sys.fhat = Eigen::VectorXd::Zero(n);
+    resize_on_huge_pages(sys.fhat, n, 1);
+    sys.fhat.setZero();
     for(std::size_t a : anchors) {
       if(a >= static_cast<std::size_t>(n))
         throw std::out_of_range("Envelope_solver::interpolate: anchor index");
@@ -1413,8 +1416,11 @@ private:
     sys.mean_anchor /= double(std::max<std::size_t>(1, n_anchors));
 
     // weighted term of Eq. 18 (m > 0): diagonal D and vector c on the free set
-    sys.D = Eigen::VectorXd::Zero(n);
-    Eigen::VectorXd c = Eigen::VectorXd::Zero(n);
+    Eigen::VectorXd c;
+    for(Eigen::VectorXd* v : {&sys.D, &c}) {
+      resize_on_huge_pages(*v, n, 1);
+      v->setZero();
+    }
     const double m2 = m * m;
     if(m2 > 0. && m_k > 0) {
       for(Eigen::Index i = 0; i < n; ++i) {
@@ -1430,8 +1436,9 @@ private:
     }
 
     // right-hand side on F: −(LᵀL f̂)_F + m² c
-    Eigen::VectorXd tmp(n);
-    sys.b.resize(n);
+    Eigen::VectorXd tmp;
+    resize_on_huge_pages(tmp, n, 1);
+    resize_on_huge_pages(sys.b, n, 1);
     sparse_times_block(m_Lr, sys.fhat.data(), tmp.data(), 1, m_options.parallel);
     sparse_times_block(transposed_csr(m_L), tmp.data(), sys.b.data(), 1, m_options.parallel);
     sys.b = c - sys.b;
@@ -1590,7 +1597,9 @@ private:
 
     // per column: strategy, diagonal m²D, anchor mask, inverse diagonal
     bool coarse[2] = {false, false};
-    Row_block D(n, r), inv_diag(n, r);
+    Row_block D, inv_diag;
+    resize_on_huge_pages(D, n, r);
+    resize_on_huge_pages(inv_diag, n, r);
     std::vector<char> msk(static_cast<std::size_t>(n * r));
     for(Eigen::Index c = 0; c < r; ++c) {
       const Envelope_system& s = *sys[std::size_t(c)];
@@ -1631,7 +1640,8 @@ private:
     }
 
     // operator of the reduced systems, on blocks whose column c vanishes on Λ_c
-    Row_block tmp(n, r);
+    Row_block tmp;
+    resize_on_huge_pages(tmp, n, r);
     auto apply_A_then = [&](const Row_block& v, Row_block& out, const auto& epilogue) {
       tmp.resize(v.rows(), v.cols());
       sparse_times_block(m_Lr, v, tmp, par);
@@ -1663,7 +1673,9 @@ private:
 
     // unknowns: x_c = g_c − g0_c on F, g0 = the initial guess, or the mean anchor value
     const auto t_iter = std::chrono::steady_clock::now();
-    Row_block G0(n, r), B(n, r);
+    Row_block G0, B;
+    resize_on_huge_pages(G0, n, r);
+    resize_on_huge_pages(B, n, r);
     for(Eigen::Index c = 0; c < r; ++c) {
       const Envelope_system& s = *sys[std::size_t(c)];
       const Eigen::VectorXd* guess = guesses[std::size_t(c)];
@@ -1858,8 +1870,7 @@ public:
     }
     SpMat Li = m_order.permute_matrix(L, options.parallel);
     Li.makeCompressed();
-    m_Lt = Li.transpose();
-    m_Lt.makeCompressed();
+    transpose_matrix(Li, m_Lt);
     if(mode == Reconstruction_mode::Factorized)
       factorize();
     else {
@@ -1995,7 +2006,7 @@ private:
   bool setup_iterative_lazily() const
   {
     if(!m_iterative_set_up) {
-      assign_by_swap(m_L, SpMat(m_Lt.transpose()));
+      transpose_matrix(m_Lt, m_L);
       m_L.makeCompressed();
       setup_iterative();
     }

@@ -25,6 +25,7 @@
 #define CGAL_POINT_SET_EMD_3_INTERNAL_LAPLACIAN_H
 
 #include <CGAL/Point_set_EMD_3/internal/concurrency.h>
+#include <CGAL/Point_set_EMD_3/internal/huge_pages.h>
 #include <CGAL/Point_set_EMD_3/internal/local_geometry.h>
 #include <CGAL/Point_set_EMD_3/internal/point_cloud.h>
 #include <CGAL/number_type_config.h>
@@ -257,7 +258,8 @@ bool assemble_laplacian(const Local_points& cloud, const Neighborhood& nb,
                         Eigen::SparseMatrix<double, Eigen::RowMajor>& L, Progress& progress)
 {
   const std::size_t n = cloud.size(), k = nb.k;
-  std::vector<double> weights(n * k, 0.0);
+  std::vector<double> weights;
+  assign_on_huge_pages(weights, n * k, 0.0);
   const bool ok = for_each_index_with_progress<ConcurrencyTag>(n, [&](std::size_t i) {
     thread_local std::vector<double> w;
     laplacian_row_weights(cloud, nb, frames, A, D, alpha, i, w);
@@ -266,9 +268,12 @@ bool assemble_laplacian(const Local_points& cloud, const Neighborhood& nb,
   if (!ok)
     return false;
 
-  // Row-major storage filled directly: row i holds its k neighbours and itself.
-  L.resize(Eigen::Index(n), Eigen::Index(n));
-  L.reserve(Eigen::VectorXi::Constant(Eigen::Index(n), int(k + 1)));
+  // Compressed row-major storage filled directly: row i holds its k neighbours and
+  // itself, sorted by column.
+  allocate_compressed(L, Eigen::Index(n), Eigen::Index(n), Eigen::Index(n * (k + 1)));
+  int* row_start = L.outerIndexPtr();
+  int* columns = L.innerIndexPtr();
+  double* values = L.valuePtr();
   std::vector<std::pair<std::size_t, double>> row(k + 1);
   for (std::size_t i = 0; i < n; ++i) {
     const std::size_t* nbr = nb.neighbors(i);
@@ -280,10 +285,14 @@ bool assemble_laplacian(const Local_points& cloud, const Neighborhood& nb,
     }
     row[m++] = {i, diag};
     std::sort(row.begin(), row.begin() + m);
-    for (std::size_t a = 0; a < m; ++a) // neighbour indices are distinct
-      L.insert(Eigen::Index(i), Eigen::Index(row[a].first)) = row[a].second;
+    const std::size_t first = i * (k + 1);
+    row_start[i] = int(first);
+    for (std::size_t a = 0; a < m; ++a) { // neighbour indices are distinct
+      columns[first + a] = int(row[a].first);
+      values[first + a] = row[a].second;
+    }
   }
-  L.makeCompressed();
+  row_start[n] = int(n * (k + 1));
   return true;
 }
 

@@ -7,6 +7,7 @@
 #define CGAL_POINT_SET_EMD_3_INTERNAL_LOCAL_GEOMETRY_H
 
 #include <CGAL/Point_set_EMD_3/internal/concurrency.h>
+#include <CGAL/Point_set_EMD_3/internal/huge_pages.h>
 #include <CGAL/Point_set_EMD_3/internal/point_cloud.h>
 
 #include <Eigen/Core>
@@ -57,7 +58,7 @@ template <typename ConcurrencyTag>
 bool compute_principal_frames(const Local_points& cloud, const Neighborhood& nb,
                               std::vector<Local_frame>& frames, Progress& progress)
 {
-  frames.assign(cloud.size(), Local_frame());
+  assign_on_huge_pages(frames, cloud.size(), Local_frame());
   return for_each_index_with_progress<ConcurrencyTag>(cloud.size(), [&](std::size_t i) {
     frames[i] = principal_frame(cloud, nb, i);
   }, progress);

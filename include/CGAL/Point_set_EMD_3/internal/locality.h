@@ -8,6 +8,8 @@
 #ifndef CGAL_POINT_SET_EMD_3_INTERNAL_LOCALITY_H
 #define CGAL_POINT_SET_EMD_3_INTERNAL_LOCALITY_H
 
+#include <CGAL/Point_set_EMD_3/internal/huge_pages.h>
+
 #include <Eigen/Core>
 #include <Eigen/SparseCore>
 
@@ -91,8 +93,7 @@ public:
     const int* ptr = Ar.outerIndexPtr();
     const int* idx = Ar.innerIndexPtr();
     const double* val = Ar.valuePtr();
-    B.resize(n, n);
-    B.resizeNonZeros(Ar.nonZeros());
+    allocate_compressed(B, n, n, Ar.nonZeros());
     int* bptr = B.outerIndexPtr();
     int* bidx = B.innerIndexPtr();
     double* bval = B.valuePtr();
@@ -164,7 +165,8 @@ public:
   {
     if(is_identity() || k == 0) return nb;
     const std::size_t n = m_old.size();
-    std::vector<std::size_t> out(nb.size());
+    std::vector<std::size_t> out;
+    assign_on_huge_pages(out, nb.size(), std::size_t(0));
     for(std::size_t i = 0; i < n && (i + 1) * k <= nb.size(); ++i)
       for(std::size_t t = 0; t < k; ++t) {
         const std::size_t j = nb[m_old[i] * k + t];

@@ -13,6 +13,7 @@
 #include <CGAL/Point_set_EMD_3/internal/point_cloud.h>
 
 #include <CGAL/Point_set_EMD_3/internal/concurrency.h>
+#include <CGAL/Point_set_EMD_3/internal/huge_pages.h>
 
 #include <CGAL/Eigen_svd.h>
 #include <Eigen/Dense>
@@ -175,7 +176,8 @@ inline void orient_normals_by_spanning_tree(const Local_points& cloud, const Nei
     }
   for (std::size_t i = 0; i < n; ++i)
     degree[i + 1] += degree[i];
-  std::vector<Index> adjacency(degree[n]);
+  std::vector<Index> adjacency;
+  assign_on_huge_pages(adjacency, degree[n], Index(0));
   {
     std::vector<std::size_t> fill(degree.begin(), degree.end() - 1);
     for (std::size_t i = 0; i < n; ++i)

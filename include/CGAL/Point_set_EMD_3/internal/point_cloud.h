@@ -9,6 +9,7 @@
 
 #include <CGAL/Point_set_EMD_3/exceptions.h>
 #include <CGAL/Point_set_EMD_3/internal/concurrency.h>
+#include <CGAL/Point_set_EMD_3/internal/huge_pages.h>
 
 #include <CGAL/Kd_tree.h>
 #include <CGAL/Orthogonal_k_neighbor_search.h>
@@ -158,8 +159,8 @@ bool compute_neighborhood(const Local_points& cloud, unsigned int k, Neighborhoo
 
   const std::size_t n = cloud.size();
   nb.k = k;
-  nb.index.assign(n * k, 0);
-  nb.squared_distance.assign(n * k, 0.0);
+  assign_on_huge_pages(nb.index, n * k, std::size_t(0));
+  assign_on_huge_pages(nb.squared_distance, n * k, 0.0);
   return for_each_index_with_progress<ConcurrencyTag>(n, [&](std::size_t i) {
     Search search(tree, pts[i], k + 1, 0, true, distance);
     std::size_t* out = nb.index.data() + i * k;

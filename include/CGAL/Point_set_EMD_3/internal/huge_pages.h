@@ -1,0 +1,148 @@
+// SPDX-License-Identifier: GPL-3.0-or-later
+//
+// Transparent huge pages for the package's largest arrays.  The first write into a
+// fresh 4 KiB page is a page fault; in a virtual machine each one is a round trip to
+// the hypervisor (9.5 us measured on the development VM: 2.4 ms per MB written into
+// fresh memory, 0.06 ms per MB with 2 MiB pages).  glibc maps every allocation above
+// 32 MiB afresh and unmaps it when freed, so at a million points every pass of
+// `emd_smooth_point_set` faults its neighbour lists, frames and matrices in again
+// (2.1 million faults, some 20 s of a 110 s run).  With THP in the `madvise` mode
+// (Debian's default), only memory advised with MADV_HUGEPAGE gets huge pages; in the
+// `always` mode the advice changes nothing, in `never` it is ignored.  The advice is
+// a hint: values, results and the memory that is allocated do not change.
+// Internal header: users never include it directly.
+
+#ifndef CGAL_POINT_SET_EMD_3_INTERNAL_HUGE_PAGES_H
+#define CGAL_POINT_SET_EMD_3_INTERNAL_HUGE_PAGES_H
+
+#include <Eigen/SparseCore>
+
+#include <cstddef>
+#include <cstdint>
+#include <vector>
+
+#if defined(__linux__)
+#  include <sys/mman.h>
+#endif
+
+namespace CGAL {
+namespace Point_set_EMD_3 {
+namespace internal {
+
+/// \cond SKIP_IN_MANUAL
+
+/// Arrays smaller than this are left alone (they come from the heap, already mapped).
+constexpr std::size_t huge_page_min_bytes = std::size_t(4) << 20;
+
+/// Asks the kernel to back the whole 2 MiB pages inside [p, p + bytes) with huge pages.
+/// Call it after allocating and before writing.
+inline void advise_huge_pages(const void* p, std::size_t bytes)
+{
+#if defined(__linux__) && defined(MADV_HUGEPAGE)
+  constexpr std::uintptr_t huge = std::uintptr_t(2) << 20;
+  if(p == nullptr || bytes < huge_page_min_bytes)
+    return;
+  const std::uintptr_t begin = (reinterpret_cast<std::uintptr_t>(p) + huge - 1) & ~(huge - 1);
+  const std::uintptr_t end = (reinterpret_cast<std::uintptr_t>(p) + bytes) & ~(huge - 1);
+  if(end > begin)
+    (void)::madvise(reinterpret_cast<void*>(begin), std::size_t(end - begin), MADV_HUGEPAGE);
+#else
+  (void)p;
+  (void)bytes;
+#endif
+}
+
+/// `v.assign(n, value)`, into fresh memory advised for huge pages when `v` has to grow.
+template <class T>
+void assign_on_huge_pages(std::vector<T>& v, std::size_t n, const T& value = T())
+{
+  if(v.capacity() < n) {
+    std::vector<T>().swap(v);
+    v.reserve(n);
+    advise_huge_pages(v.data(), n * sizeof(T));
+  }
+  v.assign(n, value);
+}
+
+/// Resizes the dense matrix `M` to `rows` x `cols` (uninitialised, as Eigen's
+/// `resize()`); fresh memory is advised for huge pages before anything writes to it.
+template <class Dense>
+void resize_on_huge_pages(Dense& M, Eigen::Index rows, Eigen::Index cols)
+{
+  if(M.rows() == rows && M.cols() == cols)
+    return;
+  M.resize(rows, cols);
+  advise_huge_pages(M.data(), std::size_t(M.size()) * sizeof(typename Dense::Scalar));
+}
+
+/// A compressed `rows` x `cols` sparse matrix with room for `nnz` entries: the outer
+/// index array is zero, the inner index and value arrays are uninitialised (the caller
+/// fills all three) and advised for huge pages.
+template <class Sparse>
+void allocate_compressed(Sparse& M, Eigen::Index rows, Eigen::Index cols, Eigen::Index nnz)
+{
+  M.resize(rows, cols);
+  M.resizeNonZeros(nnz);
+  advise_huge_pages(M.valuePtr(), std::size_t(nnz) * sizeof(typename Sparse::Scalar));
+  advise_huge_pages(M.innerIndexPtr(), std::size_t(nnz) * sizeof(typename Sparse::StorageIndex));
+}
+
+/// B (`rows` x `cols`) gets the arrays of A transposed, in memory from
+/// `allocate_compressed()`: B = A in the other storage order, or B = Aᵀ in the same.
+/// Every inner list comes out sorted, as from Eigen's conversions.
+template <class Target, class Source>
+void fill_with_transposed_arrays(const Source& A, Target& B, Eigen::Index rows, Eigen::Index cols)
+{
+  Source compressed;
+  const Source* a = &A;
+  if(!A.isCompressed()) {
+    compressed = A;
+    compressed.makeCompressed();
+    a = &compressed;
+  }
+  const Eigen::Index outer = a->outerSize(), inner = a->innerSize(), nnz = a->nonZeros();
+  const auto* ptr = a->outerIndexPtr();
+  const auto* idx = a->innerIndexPtr();
+  const auto* val = a->valuePtr();
+  allocate_compressed(B, rows, cols, nnz);
+  auto* bptr = B.outerIndexPtr();
+  auto* bidx = B.innerIndexPtr();
+  auto* bval = B.valuePtr();
+  std::vector<typename Target::StorageIndex> next(std::size_t(inner) + 1, 0);
+  for(Eigen::Index p = 0; p < nnz; ++p)
+    ++next[std::size_t(idx[p]) + 1];
+  for(Eigen::Index j = 0; j < inner; ++j)
+    next[std::size_t(j) + 1] += next[std::size_t(j)];
+  for(Eigen::Index j = 0; j <= inner; ++j)
+    bptr[j] = next[std::size_t(j)];
+  for(Eigen::Index i = 0; i < outer; ++i) // increasing i: every inner list comes out sorted
+    for(auto p = ptr[i]; p < ptr[i + 1]; ++p) {
+      const auto q = next[std::size_t(idx[p])]++;
+      bidx[q] = typename Target::StorageIndex(i);
+      bval[q] = val[p];
+    }
+}
+
+/// B = A with the other storage order (row-major from column-major or the reverse).
+template <class Target, class Source>
+void convert_storage_order(const Source& A, Target& B)
+{
+  static_assert(int(Target::IsRowMajor) != int(Source::IsRowMajor), "the storage orders must differ");
+  fill_with_transposed_arrays(A, B, A.rows(), A.cols());
+}
+
+/// B = Aᵀ, both with the same storage order.
+template <class Target, class Source>
+void transpose_matrix(const Source& A, Target& B)
+{
+  static_assert(int(Target::IsRowMajor) == int(Source::IsRowMajor), "the storage orders must agree");
+  fill_with_transposed_arrays(A, B, A.cols(), A.rows());
+}
+
+/// \endcond
+
+} // namespace internal
+} // namespace Point_set_EMD_3
+} // namespace CGAL
+
+#endif // CGAL_POINT_SET_EMD_3_INTERNAL_HUGE_PAGES_H
