@@ -6,10 +6,11 @@
 // fresh memory, 0.06 ms per MB with 2 MiB pages).  glibc maps every allocation above
 // 32 MiB afresh and unmaps it when freed, so at a million points every pass of
 // `emd_smooth_point_set` faults its neighbour lists, frames and matrices in again
-// (2.1 million faults, some 20 s of a 110 s run).  With THP in the `madvise` mode
-// (Debian's default), only memory advised with MADV_HUGEPAGE gets huge pages; in the
-// `always` mode the advice changes nothing, in `never` it is ignored.  The advice is
-// a hint: values, results and the memory that is allocated do not change.
+// (2.1 million faults, some 20 s of a 110 s run).  With transparent huge pages in the
+// `madvise` mode (that of the development machine), only memory advised with
+// MADV_HUGEPAGE gets huge pages; in the `always` mode the advice changes nothing, in
+// `never` it is ignored.  The advice is a hint: values and results do not change, and
+// only whole 2 MiB pages inside arrays that are written entirely are advised.
 // Internal header: users never include it directly.
 
 #ifndef CGAL_POINT_SET_EMD_3_INTERNAL_HUGE_PAGES_H
