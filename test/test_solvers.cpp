@@ -686,12 +686,6 @@ static void test_block_cg_chunked_reductions()
   check(rc.converged && err < 1e-6, "converged to 1e-10: relative difference to the direct solve", err);
 }
 
-// The Ritz values that the PCG coefficients give (`lanczos_ritz_values()`, the
-// preconditioner diagnostic of the trace build) against the eigenvalues of M⁻¹A from a
-// dense eigensolver: Jacobi-preconditioned CG on a small SPD matrix with spread
-// eigenvalues, two columns, 2n steps (the extreme Ritz values have converged to the
-// extreme eigenvalues; n steps are not enough in floating point), then 8 steps (they
-// bound the spectrum from inside).
 // The arrays of two sparse matrices are the same (compressed, same order, same values).
 template <class A, class B>
 static bool same_arrays(const A& a, const B& b)
@@ -763,6 +757,12 @@ static void test_storage_conversions()
   check(X.rows() == (1 << 20) && X.cols() == 2, "resize_on_huge_pages: dimensions");
 }
 
+// The Ritz values that the PCG coefficients give (`lanczos_ritz_values()`, the
+// preconditioner diagnostic of the trace build) against the eigenvalues of M⁻¹A from a
+// dense eigensolver: Jacobi-preconditioned CG on a small SPD matrix with spread
+// eigenvalues, two columns, 2n steps (the extreme Ritz values have converged to the
+// extreme eigenvalues; n steps are not enough in floating point), then 8 steps (they
+// bound the spectrum from inside).
 static void test_lanczos_ritz_values()
 {
   std::cout << "Ritz values of the PCG coefficients against a dense eigensolver" << std::endl;

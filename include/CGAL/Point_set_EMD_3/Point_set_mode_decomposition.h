@@ -313,11 +313,12 @@ private:
     if (!m_reconstruction) {
       internal::Reconstruction_solver_options options;
       options.parallel = internal::is_parallel<ConcurrencyTag>;
-      Eigen::SparseMatrix<double> L;
-      internal::convert_storage_order(m_L, L);
-      m_reconstruction = std::make_unique<internal::Reconstruction_solver>(
-        L, m_tau, internal::Reconstruction_mode::Iterative, options,
-        &m_geometry->cloud.local);
+      {
+        Eigen::SparseMatrix<double> L; // freed once the solver has its own copy
+        internal::convert_storage_order(m_L, L);
+        m_reconstruction = std::make_unique<internal::Reconstruction_solver>(
+          L, m_tau, internal::Reconstruction_mode::Iterative, options, &m_geometry->cloud.local);
+      }
       if (m_reconstruction->info() != Eigen::Success) {
         m_reconstruction.reset();
         m_last_displacement.resize(0, 3);

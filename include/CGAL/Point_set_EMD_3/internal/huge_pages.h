@@ -10,11 +10,15 @@
 // `madvise` mode (that of the development machine), only memory advised with
 // MADV_HUGEPAGE gets huge pages; in the `always` mode the advice changes nothing, in
 // `never` it is ignored.  The advice is a hint: values and results do not change, and
-// only whole 2 MiB pages inside arrays that are written entirely are advised.
+// only whole 2 MiB pages inside arrays that are written entirely are advised.  (With
+// THP `defrag` set to `madvise`, a fault in advised memory may compact memory first;
+// no such stall was counted here: `compact_stall` 0 in /proc/vmstat after the runs.)
 // Internal header: users never include it directly.
 
 #ifndef CGAL_POINT_SET_EMD_3_INTERNAL_HUGE_PAGES_H
 #define CGAL_POINT_SET_EMD_3_INTERNAL_HUGE_PAGES_H
+
+#include <CGAL/assertions.h>
 
 #include <Eigen/SparseCore>
 
@@ -32,7 +36,10 @@ namespace internal {
 
 /// \cond SKIP_IN_MANUAL
 
-/// Arrays smaller than this are left alone (they come from the heap, already mapped).
+/// Arrays smaller than this are left alone: they hold at most one whole huge page, and
+/// glibc often serves them from heap memory that is already mapped.  (Arrays between
+/// this and glibc's 32 MiB mmap threshold may also come from reused heap memory; the
+/// advice then concerns pages that may be mapped already, which is harmless.)
 constexpr std::size_t huge_page_min_bytes = std::size_t(4) << 20;
 
 /// Asks the kernel to back the whole 2 MiB pages inside [p, p + bytes) with huge pages.
@@ -94,6 +101,7 @@ void allocate_compressed(Sparse& M, Eigen::Index rows, Eigen::Index cols, Eigen:
 template <class Target, class Source>
 void fill_with_transposed_arrays(const Source& A, Target& B, Eigen::Index rows, Eigen::Index cols)
 {
+  CGAL_precondition(static_cast<const void*>(&A) != static_cast<const void*>(&B)); // B is reallocated first
   Source compressed;
   const Source* a = &A;
   if(!A.isCompressed()) {

@@ -28,6 +28,7 @@
 #include <CGAL/Point_set_EMD_3/internal/huge_pages.h>
 #include <CGAL/Point_set_EMD_3/internal/local_geometry.h>
 #include <CGAL/Point_set_EMD_3/internal/point_cloud.h>
+#include <CGAL/assertions.h>
 #include <CGAL/number_type_config.h>
 
 #include <Eigen/Core>
@@ -288,6 +289,7 @@ bool assemble_laplacian(const Local_points& cloud, const Neighborhood& nb,
     const std::size_t first = i * (k + 1);
     row_start[i] = int(first);
     for (std::size_t a = 0; a < m; ++a) { // neighbour indices are distinct
+      CGAL_assertion(a == 0 || row[a - 1].first < row[a].first);
       columns[first + a] = int(row[a].first);
       values[first + a] = row[a].second;
     }
