@@ -1402,8 +1402,7 @@ private:
     const Eigen::Index n = m_L.rows();
     Envelope_system sys;
     sys.is_anchor.assign(static_cast<std::size_t>(n), 0);
-    resize_on_huge_pages(sys.fhat, n, 1);
-    sys.fhat.setZero();
+    set_zero_on_huge_pages(sys.fhat, n, 1);
     for(std::size_t a : anchors) {
       if(a >= static_cast<std::size_t>(n))
         throw std::out_of_range("Envelope_solver::interpolate: anchor index");
@@ -1417,10 +1416,8 @@ private:
 
     // weighted term of Eq. 18 (m > 0): diagonal D and vector c on the free set
     Eigen::VectorXd c;
-    for(Eigen::VectorXd* v : {&sys.D, &c}) {
-      resize_on_huge_pages(*v, n, 1);
-      v->setZero();
-    }
+    set_zero_on_huge_pages(sys.D, n, 1);
+    set_zero_on_huge_pages(c, n, 1);
     const double m2 = m * m;
     if(m2 > 0. && m_k > 0) {
       for(Eigen::Index i = 0; i < n; ++i) {
@@ -2006,8 +2003,7 @@ private:
   bool setup_iterative_lazily() const
   {
     if(!m_iterative_set_up) {
-      transpose_matrix(m_Lt, m_L);
-      m_L.makeCompressed();
+      transpose_matrix(m_Lt, m_L); // compressed
       setup_iterative();
     }
     return m_iterative_ok;

@@ -83,6 +83,14 @@ void resize_on_huge_pages(Dense& M, Eigen::Index rows, Eigen::Index cols)
   advise_huge_pages(M.data(), std::size_t(M.size()) * sizeof(typename Dense::Scalar));
 }
 
+/// `resize_on_huge_pages()`, then zero.
+template <class Dense>
+void set_zero_on_huge_pages(Dense& M, Eigen::Index rows, Eigen::Index cols)
+{
+  resize_on_huge_pages(M, rows, cols);
+  M.setZero();
+}
+
 /// A compressed `rows` x `cols` sparse matrix with room for `nnz` entries: the outer
 /// index array is zero, the inner index and value arrays are uninitialised (the caller
 /// fills all three) and advised for huge pages.
