@@ -172,7 +172,7 @@ public:
         return false;
       internal::convert_storage_order(LD, L_envelope);
     } else {
-      L_envelope = L;
+      internal::convert_storage_order(L, L_envelope);
     }
     const std::vector<double> sign =
       s.mean == Mean_envelope::SHOCK_FILTER

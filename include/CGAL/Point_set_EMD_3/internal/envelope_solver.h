@@ -561,10 +561,10 @@ public:
     std::fprintf(stderr, "build: aggregate+smooth %.3f s\n", std::chrono::duration<double>(tb1 - tb0).count());
 #endif
     m_P.swap(P); // swap, not assignment: Eigen 3.4's SparseMatrix has no move operations
-    assign_by_swap(m_Pr, Sp_row_matrix(m_P));
+    convert_storage_order(m_P, m_Pr);
     assign_by_swap(m_Pt, Sp_row_matrix(m_P.transpose()));
     const SpMat C = L * m_P;
-    assign_by_swap(m_Cr, Sp_row_matrix(C));
+    convert_storage_order(C, m_Cr);
     const Eigen::Index nc = m_P.cols();
     const SpMat base = SpMat(C.transpose() * C);
     const SpMat ptp = SpMat(m_P.transpose() * m_P);
