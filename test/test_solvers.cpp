@@ -30,6 +30,7 @@
 #include <algorithm>
 #include <atomic>
 #include <cstdint>
+#include <random>
 #include <thread>
 
 using namespace EMD_test;
@@ -364,6 +365,54 @@ static void test_coarse_ordering()
         "coarse factor: the cheaper ordering (chosen / cheapest)", chosen / std::min(cost_default, cost_metis));
   if (metis && cost_default > 0.)
     check(cost_metis < cost_default, "on this cloud METIS is the cheaper (METIS / default)", cost_metis / cost_default);
+}
+
+// The single-precision copy of a supernodal factor (the coarse solves of the V-cycle):
+// on the coarse pattern of the package's two-level preconditioner, with diagonally
+// dominant values (condition number about 10), its solve agrees with CHOLMOD's
+// double-precision one to the rounding of the factor, and the operator it applies is
+// symmetric to double rounding (it is the exact inverse of L̃L̃ᵀ, L̃ the rounded factor),
+// as the conjugate gradient it preconditions needs.
+static void test_single_precision_factor()
+{
+#ifdef CGAL_POINT_SET_EMD_3_USE_CHOLMOD
+  std::cout << "Single-precision supernodal factor" << std::endl;
+  const Morton_laplacian M = Morton_laplacian::build<CGAL::Parallel_tag>(sample_torus(1.0, 0.4, 0.03));
+  EI::Two_level_preconditioner tl;
+  check(tl.build(M.L, M.adj_ptr, M.adj, EI::Two_level_settings(), &M.points), "the coarse space is built");
+  EI::Sparse_cholesky::SpMat A = tl.coarse_pattern(); // upper triangle
+  const Eigen::Index nc = A.rows();
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  Eigen::VectorXd row_sum = Eigen::VectorXd::Zero(nc);
+  for (Eigen::Index j = 0; j < nc; ++j)
+    for (EI::Sparse_cholesky::SpMat::InnerIterator it(A, j); it; ++it)
+      if (it.row() != j) {
+        it.valueRef() = u(rng);
+        row_sum[it.row()] += std::abs(it.value());
+        row_sum[j] += std::abs(it.value());
+      }
+  for (Eigen::Index j = 0; j < nc; ++j) A.coeffRef(j, j) = 1.2 * row_sum[j] + 1.0;
+  EI::Sparse_cholesky single, exact;
+  single.set_single_precision_solves(true);
+  const bool factorised = single.compute(A) && exact.compute(A);
+  check(factorised && single.solving_in_single_precision() && !exact.solving_in_single_precision(),
+        "factorised; only the first solves in single precision");
+  if (!factorised) return;
+  Eigen::MatrixXd B(nc, 2);
+  for (Eigen::Index i = 0; i < B.size(); ++i) B.data()[i] = u(rng);
+  Eigen::MatrixXd Xs, Xe;
+  check(single.solve(B, Xs) && exact.solve(B, Xe), "both solve");
+  const Eigen::SparseMatrix<double> full = A.selfadjointView<Eigen::Upper>();
+  const double residual = (full * Xe - B).norm() / B.norm();
+  check(residual < 1e-13, "double-precision solve: relative residual", residual);
+  const double rel = (Xs - Xe).norm() / Xe.norm();
+  std::cout << "    " << nc << " unknowns, " << single.factor_nonzeros() << " factor entries" << std::endl;
+  check(rel < 1e-5 && rel > 0., "single-precision solve vs double (rel. 2-norm; rounding of the factor)", rel);
+  const double uMv = B.col(0).dot(Xs.col(1)), vMu = B.col(1).dot(Xs.col(0));
+  const double asym = std::abs(uMv - vMu) / (B.col(0).norm() * Xs.col(1).norm());
+  check(asym < 1e-12, "single-precision solve: symmetric operator, |u.M^-1 v - v.M^-1 u| (rel.)", asym);
+#endif
 }
 
 // The block-Jacobi smoother of the envelope preconditioner (blocks of consecutive
@@ -880,6 +929,7 @@ int main()
   test_solvers_with_coordinates();
   test_block_smoother();
   test_coarse_ordering();
+  test_single_precision_factor();
   test_smoothing_invariance_and_tags();
   test_blas_threads_during_decomposition();
   return finish("test_solvers");

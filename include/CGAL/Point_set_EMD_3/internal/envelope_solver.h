@@ -522,6 +522,13 @@ struct Two_level_settings
   /// to 1.8 / λ̂ when the estimated largest eigenvalue λ̂ of B⁻¹A (A = LᵀL, or
   /// LᵀL + τ²I for the reconstruction) asks for it.
   double block_damping = 0.8;
+  /// The coarse solves use a single-precision copy of the coarse factor
+  /// (`Sparse_cholesky::set_single_precision_solves()`): the same iteration counts,
+  /// faster solves.  Measured on the 10-IMF rows of Table 1 (trace build, both
+  /// envelopes of levels 1-9): coarse solves 0.57 -> 0.37 s at 69827 points, 0.087 ->
+  /// 0.031 s at 16805 (CHOLMOD's solve makes one BLAS call per supernode; its small
+  /// supernodes dominate there), 1311 PCG iterations in both cases.
+  bool single_precision_coarse_solves = true;
   /// Parallel sparse products with TBB (when CGAL_LINKED_WITH_TBB is defined); every
   /// output entry is summed by one thread in a fixed order: results do not depend on
   /// the number of threads.
@@ -581,7 +588,15 @@ public:
     m_work[0] = Workspace();
     m_work[1] = Workspace();
     m_work[0].matrix = m_pattern;
+#ifdef CGAL_POINT_SET_EMD_3_TRACE_SOLVES
+    const auto tb2 = std::chrono::steady_clock::now();
+    std::fprintf(stderr, "build: products+pattern %.3f s\n", std::chrono::duration<double>(tb2 - tb1).count());
+#endif
     m_built = ok && analyze_coarse_pattern(m_pattern, m_work[0].coarse);
+#ifdef CGAL_POINT_SET_EMD_3_TRACE_SOLVES
+    std::fprintf(stderr, "build: analysis %.3f s\n", std::chrono::duration<double>(std::chrono::steady_clock::now() - tb2).count());
+#endif
+    m_work[0].coarse.set_single_precision_solves(m_settings.single_precision_coarse_solves);
     m_work[0].ready = m_built;
 #ifdef CGAL_POINT_SET_EMD_3_TRACE_SOLVES
     std::fprintf(stderr, "coarse n %ld, pattern nnz %ld, factor nnz %.0f, flops %.3g; build total %.3f s\n", long(nc), long(m_pattern.nonZeros()), m_work[0].coarse.factor_nonzeros(), m_work[0].coarse.factor_flops(), std::chrono::duration<double>(std::chrono::steady_clock::now() - tb0).count());

@@ -19,17 +19,142 @@
 #  include <Eigen/SparseCholesky>
 #endif
 
+#include <algorithm>
 #include <cmath>
+#include <cstddef>
 #include <cstring>
 #include <limits>
 #include <memory>
 #include <utility>
+#include <vector>
 
 namespace CGAL {
 namespace Point_set_EMD_3 {
 namespace internal {
 
 /// \cond SKIP_IN_MANUAL
+
+#ifdef CGAL_POINT_SET_EMD_3_USE_CHOLMOD
+/// A copy of a CHOLMOD supernodal factor (A(p, p) = L Lᵀ) with its values rounded to
+/// single precision, and the solve A x = b on it: forward and backward substitution
+/// over the supernodes, the arithmetic in double precision.  The operator applied,
+/// (L̃ L̃ᵀ)⁻¹ with L̃ the rounded factor, is fixed, symmetric and positive definite, so a
+/// conjugate gradient it preconditions converges as with L itself.  It streams half
+/// the bytes of CHOLMOD's double-precision solve (which also pays one BLAS-2 call per
+/// supernode): the coarse solves of the envelope V-cycle read their factor twice per
+/// iteration.
+class Single_precision_supernodal_factor
+{
+public:
+  /// Copies `L`; false (and empty) unless `L` is a numeric real supernodal LLᵀ factor
+  /// with int indices.
+  bool assign(const cholmod_factor& L)
+  {
+    clear();
+    if(!L.is_super || !L.is_ll || L.xtype != CHOLMOD_REAL || L.dtype != CHOLMOD_DOUBLE ||
+       L.itype != CHOLMOD_INT || L.x == nullptr || L.Perm == nullptr)
+      return false;
+    const std::size_t nsuper = L.nsuper, n = L.n;
+    const int* super = static_cast<const int*>(L.super);
+    const int* pi = static_cast<const int*>(L.pi);
+    const int* px = static_cast<const int*>(L.px);
+    const int* rows = static_cast<const int*>(L.s);
+    const int* perm = static_cast<const int*>(L.Perm);
+    const double* x = static_cast<const double*>(L.x);
+    m_super.assign(super, super + nsuper + 1);
+    m_pi.assign(pi, pi + nsuper + 1);
+    m_px.assign(px, px + nsuper + 1);
+    m_rows.assign(rows, rows + m_pi.back());
+    m_perm.assign(perm, perm + n);
+    m_values.resize(std::size_t(m_px.back()));
+    std::size_t widest = 0;
+    for(std::size_t s = 0; s < nsuper; ++s)
+      widest = std::max(widest, std::size_t(m_pi[s + 1] - m_pi[s]));
+    for(std::size_t k = 0; k < m_values.size(); ++k)
+      m_values[k] = static_cast<float>(x[k]);
+    m_y.resize(n);
+    m_w.resize(widest);
+    return true;
+  }
+
+  void clear()
+  {
+    m_super.clear(); m_pi.clear(); m_px.clear(); m_rows.clear(); m_perm.clear();
+    m_values.clear();
+  }
+
+  bool empty() const { return m_super.empty(); }
+
+  /// x = (P L̃ L̃ᵀ Pᵀ)⁻¹ b, with b and x of size n (they may be the same array).
+  void solve(const double* b, double* x) const
+  {
+    const std::size_t n = m_perm.size();
+    double* y = m_y.data();
+    for(std::size_t k = 0; k < n; ++k) y[k] = b[m_perm[k]];
+    forward_substitution(y);
+    backward_substitution(y);
+    for(std::size_t k = 0; k < n; ++k) x[m_perm[k]] = y[k];
+  }
+
+private:
+  // L̃ y' = y.  Supernode s: columns [super[s], super[s+1]), its rows m_rows[pi[s] ..
+  // pi[s+1]) (the first ones are its columns), values column-major from px[s].
+  void forward_substitution(double* y) const
+  {
+    double* w = m_w.data();
+    for(std::size_t s = 0; s + 1 < m_super.size(); ++s) {
+      const int ncol = m_super[s + 1] - m_super[s], nrow = m_pi[s + 1] - m_pi[s];
+      const int* rows = m_rows.data() + m_pi[s];
+      const float* X = m_values.data() + m_px[s];
+      for(int i = 0; i < nrow; ++i) w[i] = y[rows[i]];
+      for(int j = 0; j < ncol; ++j) {
+        const float* col = X + std::size_t(j) * std::size_t(nrow);
+        const double xj = w[j] / double(col[j]);
+        w[j] = xj;
+        for(int i = j + 1; i < nrow; ++i) w[i] -= double(col[i]) * xj;
+      }
+      for(int i = 0; i < nrow; ++i) y[rows[i]] = w[i];
+    }
+  }
+
+  // L̃ᵀ y' = y, supernodes and their columns in reverse order.
+  void backward_substitution(double* y) const
+  {
+    double* w = m_w.data();
+    for(std::size_t s = m_super.size() - 1; s-- > 0;) {
+      const int ncol = m_super[s + 1] - m_super[s], nrow = m_pi[s + 1] - m_pi[s];
+      const int* rows = m_rows.data() + m_pi[s];
+      const float* X = m_values.data() + m_px[s];
+      for(int i = 0; i < nrow; ++i) w[i] = y[rows[i]];
+      for(int j = ncol - 1; j >= 0; --j) {
+        const float* col = X + std::size_t(j) * std::size_t(nrow);
+        w[j] = (w[j] - dot(col, w, j + 1, nrow)) / double(col[j]);
+      }
+      for(int j = 0; j < ncol; ++j) y[rows[j]] = w[j];
+    }
+  }
+
+  // Σ_{i∈[b, e)} col[i] w[i] in four partial sums (a single chain would wait on the
+  // latency of every addition).
+  static double dot(const float* col, const double* w, int b, int e)
+  {
+    double s0 = 0., s1 = 0., s2 = 0., s3 = 0.;
+    int i = b;
+    for(; i + 4 <= e; i += 4) {
+      s0 += double(col[i]) * w[i];
+      s1 += double(col[i + 1]) * w[i + 1];
+      s2 += double(col[i + 2]) * w[i + 2];
+      s3 += double(col[i + 3]) * w[i + 3];
+    }
+    for(; i < e; ++i) s0 += double(col[i]) * w[i];
+    return (s0 + s1) + (s2 + s3);
+  }
+
+  std::vector<int> m_super, m_pi, m_px, m_rows, m_perm;
+  std::vector<float> m_values;
+  mutable std::vector<double> m_y, m_w; // workspace of solve()
+};
+#endif
 
 /// Fill-reducing ordering used by `Sparse_cholesky::analyze()`.
 enum class Cholesky_ordering
@@ -91,6 +216,21 @@ public:
     return *this;
   }
 
+  /// With CHOLMOD: every later `factorize()` also keeps a single-precision copy of the
+  /// factor, and `solve()` works on it (`Single_precision_supernodal_factor`): for
+  /// preconditioners, whose solves are read-bound.  No effect with the Eigen fallback.
+  void set_single_precision_solves(bool on) { m_single_precision = on; }
+  bool single_precision_solves() const { return m_single_precision; }
+  /// Whether `solve()` currently uses the single-precision copy of the factor.
+  bool solving_in_single_precision() const
+  {
+#ifdef CGAL_POINT_SET_EMD_3_USE_CHOLMOD
+    return m_factorized && !m_single.empty();
+#else
+    return false;
+#endif
+  }
+
   /// Name of the active backend, for logs and benchmarks.
   static const char* backend_name()
   {
@@ -137,6 +277,7 @@ public:
     if(!other.m_analyzed)
       return false;
     *this = Sparse_cholesky(other.m_ordering);
+    m_single_precision = other.m_single_precision;
 #ifdef CGAL_POINT_SET_EMD_3_USE_CHOLMOD
     (void)pattern; // the copy carries the analysis
     m_factor = cholmod_copy_factor(other.m_factor, m_common.get());
@@ -157,6 +298,9 @@ public:
   bool factorize(const SpMat& A)
   {
     m_factorized = false;
+#ifdef CGAL_POINT_SET_EMD_3_USE_CHOLMOD
+    m_single.clear();
+#endif
     if(!m_analyzed || A.rows() != m_n || A.cols() != m_n) {
       m_info = Eigen::InvalidInput;
       return false;
@@ -173,6 +317,8 @@ public:
       m_info = Eigen::NumericalIssue;
       return false;
     }
+    if(m_single_precision)
+      m_single.assign(*m_factor); // left empty if the factor is not supernodal: solve() uses CHOLMOD
 #else
     m_ldlt->factorize(A);
     if(m_ldlt->info() != Eigen::Success) {
@@ -210,6 +356,12 @@ public:
       return false;
     }
 #ifdef CGAL_POINT_SET_EMD_3_USE_CHOLMOD
+    if(!m_single.empty()) {
+      X.resize(B.rows(), B.cols());
+      for(Eigen::Index c = 0; c < B.cols(); ++c)
+        m_single.solve(B.col(c).data(), X.col(c).data());
+      return true;
+    }
     cholmod_dense b;
     std::memset(&b, 0, sizeof(b));
     b.nrow = static_cast<size_t>(B.rows());
@@ -303,6 +455,7 @@ private:
     if(m_Y != nullptr) cholmod_free_dense(&m_Y, m_common.get());
     if(m_E != nullptr) cholmod_free_dense(&m_E, m_common.get());
     m_factor = nullptr; m_X = m_Y = m_E = nullptr;
+    m_single.clear();
   }
 #endif
 
@@ -327,7 +480,9 @@ private:
     std::swap(m_analyzed, o.m_analyzed);
     std::swap(m_factorized, o.m_factorized);
     std::swap(m_info, o.m_info);
+    std::swap(m_single_precision, o.m_single_precision);
 #ifdef CGAL_POINT_SET_EMD_3_USE_CHOLMOD
+    std::swap(m_single, o.m_single);
     std::swap(m_common, o.m_common);
     std::swap(m_factor, o.m_factor);
     std::swap(m_X, o.m_X);
@@ -342,8 +497,10 @@ private:
   Eigen::Index m_n = 0;
   bool m_analyzed = false;
   bool m_factorized = false;
+  bool m_single_precision = false;
   mutable Eigen::ComputationInfo m_info = Eigen::InvalidInput;
 #ifdef CGAL_POINT_SET_EMD_3_USE_CHOLMOD
+  Single_precision_supernodal_factor m_single; // with m_single_precision, after factorize()
   // cholmod_common holds statistics and workspace that the solve updates: mutable.
   mutable std::unique_ptr<cholmod_common> m_common;
   cholmod_factor* m_factor = nullptr;
