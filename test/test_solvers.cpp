@@ -368,11 +368,12 @@ static void test_coarse_ordering()
 }
 
 // The single-precision copy of a supernodal factor (the coarse solves of the V-cycle):
-// on the coarse pattern of the package's two-level preconditioner, with diagonally
-// dominant values (condition number about 10), its solve agrees with CHOLMOD's
-// double-precision one to the rounding of the factor, and the operator it applies is
-// symmetric to double rounding (it is the exact inverse of L̃L̃ᵀ, L̃ the rounded factor),
-// as the conjugate gradient it preconditions needs.
+// on the coarse pattern of the package's two-level preconditioner, with strictly
+// diagonally dominant values, its solve agrees with CHOLMOD's double-precision one to
+// the rounding of the factor, and the operator it applies (the inverse of L̃L̃ᵀ, L̃ the
+// rounded factor) is symmetric to double rounding, as the conjugate gradient it
+// preconditions needs.  The copy follows every factorisation and the flag (and its
+// copies); the preconditioner's own coarse factors use it.
 static void test_single_precision_factor()
 {
 #ifdef CGAL_POINT_SET_EMD_3_USE_CHOLMOD
@@ -412,6 +413,33 @@ static void test_single_precision_factor()
   const double uMv = B.col(0).dot(Xs.col(1)), vMu = B.col(1).dot(Xs.col(0));
   const double asym = std::abs(uMv - vMu) / (B.col(0).norm() * Xs.col(1).norm());
   check(asym < 1e-12, "single-precision solve: symmetric operator, |u.M^-1 v - v.M^-1 u| (rel.)", asym);
+
+  // new values on the same pattern: the copy is refreshed (a stale one would be off by 2x)
+  EI::Sparse_cholesky::SpMat A2 = A;
+  for (Eigen::Index j = 0; j < nc; ++j) A2.coeffRef(j, j) *= 2.0;
+  Eigen::MatrixXd X2s, X2e;
+  const bool refactorised = single.factorize(A2) && exact.factorize(A2) && single.solve(B, X2s) &&
+                            exact.solve(B, X2e);
+  check(refactorised && (X2s - X2e).norm() / X2e.norm() < 1e-5,
+        "after a second factorisation: single vs double (rel.)", refactorised ? (X2s - X2e).norm() / X2e.norm() : -1.);
+  // the flag travels with copy_analysis(); turning it off takes effect at once
+  EI::Sparse_cholesky copy;
+  const bool copied = copy.copy_analysis(single, A) && copy.factorize(A);
+  check(copied && copy.single_precision_solves() && copy.solving_in_single_precision(),
+        "copy_analysis() keeps single-precision solves");
+  single.set_single_precision_solves(false);
+  Eigen::MatrixXd X2d;
+  const bool off = !single.solving_in_single_precision() && single.solve(B, X2d) && refactorised;
+  const double rel_off = off ? (X2d - X2e).norm() / X2e.norm() : -1.;
+  check(off && rel_off < 1e-14, "flag off: the double-precision solve at once (rel. to CHOLMOD's)", rel_off);
+  // the two-level preconditioner's coarse factors (slot 0 and its copy, slot 1)
+  std::vector<char> is_anchor(std::size_t(M.L.rows()), 0);
+  for (std::size_t i = 0; i < is_anchor.size(); i += 97) is_anchor[i] = 1;
+  const Eigen::VectorXd no_d;
+  const bool set = tl.set_anchors(M.L, is_anchor, no_d, 0) && tl.prepare_workspace(1) &&
+                   tl.set_anchors(M.L, is_anchor, no_d, 1);
+  check(set && tl.coarse_cholesky().solving_in_single_precision(),
+        "the preconditioner's coarse factor solves in single precision");
 #endif
 }
 

@@ -523,11 +523,12 @@ struct Two_level_settings
   /// LᵀL + τ²I for the reconstruction) asks for it.
   double block_damping = 0.8;
   /// The coarse solves use a single-precision copy of the coarse factor
-  /// (`Sparse_cholesky::set_single_precision_solves()`): the same iteration counts,
-  /// faster solves.  Measured on the 10-IMF rows of Table 1 (trace build, both
-  /// envelopes of levels 1-9): coarse solves 0.57 -> 0.37 s at 69827 points, 0.087 ->
-  /// 0.031 s at 16805 (CHOLMOD's solve makes one BLAS call per supernode; its small
-  /// supernodes dominate there), 1311 PCG iterations in both cases.
+  /// (`Sparse_cholesky::set_single_precision_solves()`).  Measured on the 10-IMF rows
+  /// of Table 1 (trace build, both envelopes of levels 1-9): coarse solves 0.57 -> 0.37 s
+  /// at 69827 points, 0.087 -> 0.031 s at 16805 (CHOLMOD makes two BLAS-2 calls per
+  /// supernode and substitution; its small supernodes dominate there), the same 1311
+  /// PCG iterations.  `Reconstruction_solver_options` turns it off: its solves have
+  /// three columns, which CHOLMOD takes in one pass over the factor (not measured).
   bool single_precision_coarse_solves = true;
   /// Parallel sparse products with TBB (when CGAL_LINKED_WITH_TBB is defined); every
   /// output entry is summed by one thread in a fixed order: results do not depend on
@@ -1799,6 +1800,7 @@ enum class Reconstruction_mode
 /// inherited from `Two_level_settings`.
 struct Reconstruction_solver_options : Two_level_settings
 {
+  Reconstruction_solver_options() { single_precision_coarse_solves = false; }
   Cholesky_ordering ordering = Cholesky_ordering::Automatic;
   /// Iterative: PCG stops when ||b_c − A u_c|| <= tolerance ||b_c|| for every column c.
   double tolerance = 1e-8;

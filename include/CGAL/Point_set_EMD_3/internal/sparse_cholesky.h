@@ -10,6 +10,8 @@
 #ifndef CGAL_POINT_SET_EMD_3_INTERNAL_SPARSE_CHOLESKY_H
 #define CGAL_POINT_SET_EMD_3_INTERNAL_SPARSE_CHOLESKY_H
 
+#include <CGAL/assertions.h>
+
 #include <Eigen/Core>
 #include <Eigen/SparseCore>
 
@@ -38,11 +40,12 @@ namespace internal {
 /// A copy of a CHOLMOD supernodal factor (A(p, p) = L Lᵀ) with its values rounded to
 /// single precision, and the solve A x = b on it: forward and backward substitution
 /// over the supernodes, the arithmetic in double precision.  The operator applied,
-/// (L̃ L̃ᵀ)⁻¹ with L̃ the rounded factor, is fixed, symmetric and positive definite, so a
-/// conjugate gradient it preconditions converges as with L itself.  It streams half
-/// the bytes of CHOLMOD's double-precision solve (which also pays one BLAS-2 call per
-/// supernode): the coarse solves of the envelope V-cycle read their factor twice per
-/// iteration.
+/// Pᵀ(L̃ L̃ᵀ)⁻¹P with L̃ the rounded factor, is fixed and symmetric to double rounding; it
+/// differs from A⁻¹ by about the float rounding times the condition number of A, which
+/// a preconditioner tolerates (the envelope solves of Table 1 take the same iteration
+/// counts).  It streams half the bytes of CHOLMOD's double-precision solve, which also
+/// makes two BLAS-2 calls (dtrsv, dgemv) per supernode and substitution: the coarse
+/// solves of the envelope V-cycle read their factor twice per iteration.
 class Single_precision_supernodal_factor
 {
 public:
@@ -85,9 +88,11 @@ public:
 
   bool empty() const { return m_super.empty(); }
 
-  /// x = (P L̃ L̃ᵀ Pᵀ)⁻¹ b, with b and x of size n (they may be the same array).
+  /// x = Pᵀ(L̃ L̃ᵀ)⁻¹P b, (P b)_k = b[Perm[k]], with b and x of size n (they may be the
+  /// same array).  Precondition: `!empty()`.
   void solve(const double* b, double* x) const
   {
+    CGAL_precondition(!empty());
     const std::size_t n = m_perm.size();
     double* y = m_y.data();
     for(std::size_t k = 0; k < n; ++k) y[k] = b[m_perm[k]];
@@ -219,7 +224,13 @@ public:
   /// With CHOLMOD: every later `factorize()` also keeps a single-precision copy of the
   /// factor, and `solve()` works on it (`Single_precision_supernodal_factor`): for
   /// preconditioners, whose solves are read-bound.  No effect with the Eigen fallback.
-  void set_single_precision_solves(bool on) { m_single_precision = on; }
+  void set_single_precision_solves(bool on)
+  {
+    m_single_precision = on;
+#ifdef CGAL_POINT_SET_EMD_3_USE_CHOLMOD
+    if(!on) m_single.clear(); // solve() then uses the double-precision factor at once
+#endif
+  }
   bool single_precision_solves() const { return m_single_precision; }
   /// Whether `solve()` currently uses the single-precision copy of the factor.
   bool solving_in_single_precision() const
@@ -245,7 +256,7 @@ public:
   bool analyze(const SpMat& A)
   {
     m_info = Eigen::InvalidInput;
-    m_factorized = false;
+    m_analyzed = m_factorized = false; // a failed analysis leaves nothing to factorise
     if(A.rows() != A.cols())
       return false;
     m_n = A.rows();
