@@ -432,7 +432,8 @@ static void test_single_precision_factor()
   const bool off = !single.solving_in_single_precision() && single.solve(B, X2d) && refactorised;
   const double rel_off = off ? (X2d - X2e).norm() / X2e.norm() : -1.;
   check(off && rel_off < 1e-14, "flag off: the double-precision solve at once (rel. to CHOLMOD's)", rel_off);
-  // the two-level preconditioner's coarse factors (slot 0 and its copy, slot 1)
+  // the two-level preconditioner's coarse factor (slot 0; slot 1 copies its analysis and
+  // flag with copy_analysis(), checked above)
   std::vector<char> is_anchor(std::size_t(M.L.rows()), 0);
   for (std::size_t i = 0; i < is_anchor.size(); i += 97) is_anchor[i] = 1;
   const Eigen::VectorXd no_d;
