@@ -17,6 +17,7 @@
 
 #include <CGAL/Point_set_EMD_3/Point_set_mode_decomposition.h>
 #include <CGAL/Point_set_EMD_3/internal/blas_threads.h>
+#include <CGAL/Point_set_EMD_3/internal/cpu_dispatch.h>
 #include <CGAL/compute_structure_measure.h>
 #include <CGAL/emd_smooth_point_set.h>
 #include <CGAL/point_set_laplacian_matrix.h>
@@ -608,5 +609,11 @@ int main(int argc, char** argv)
               obt ? obt : "(unset)", EMD::internal::openblas_threads(), sysconf(_SC_NPROCESSORS_ONLN));
   for (const std::string& lib : loaded_blas())
     std::printf("loaded: %s\n", lib.c_str());
+#ifdef __AVX2__
+  std::printf("solver kernels: compiled for AVX2 (this build's flags)\n");
+#else
+  std::printf("solver kernels: %s\n", EMD::internal::has_avx2_fma() ? "AVX2 + FMA build, chosen at run time"
+                                                                      : "x86-64 baseline build");
+#endif
   return scaling ? scaling_main(runs, large_runs, sizes, max_points) : table1_main(runs, rows, max_points, bilateral);
 }

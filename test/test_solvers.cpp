@@ -13,12 +13,15 @@
 //   documented tolerance: relative difference <= 1e-6, and a displacement
 //   difference below 1e-6 h;
 // - the whole decomposition at the default solver tolerance against tight solves
-//   (IMFs, residue, reconstructed points).
+//   (IMFs, residue, reconstructed points);
+// - the run-time AVX2 + FMA build of the sparse row kernel against its baseline build
+//   and Eigen's product.
 
 #include "EMD_test_util.h"
 
 #include <CGAL/Point_set_EMD_3/Point_set_mode_decomposition.h>
 #include <CGAL/Point_set_EMD_3/internal/blas_threads.h>
+#include <CGAL/Point_set_EMD_3/internal/cpu_dispatch.h>
 #include <CGAL/Point_set_EMD_3/internal/decomposition.h>
 #include <CGAL/Point_set_EMD_3/internal/envelope_solver.h>
 #include <CGAL/Point_set_EMD_3/internal/huge_pages.h>
@@ -835,6 +838,70 @@ static void test_storage_conversions()
   check(X.rows() == (1 << 20) && X.cols() == 2, "resize_on_huge_pages: dimensions");
 }
 
+// The AVX2 + FMA build of the sparse row kernel (internal/cpu_dispatch.h), chosen at run
+// time, against its baseline build and against Eigen's product: a random 20000 x 20000
+// matrix of 16 entries per row, 1, 2, 3 and 5 columns, with the per-column diagonal,
+// mask and the residual epilogue of the envelope operator.  Without the dispatch (or on
+// a processor without AVX2 + FMA) the two calls are the same function: bitwise equal.
+static void test_cpu_dispatch()
+{
+  std::cout << "Kernels: run-time AVX2 + FMA build ("
+            << (EI::has_avx2_fma() ? "in use" : "not in use") << ") against the baseline build" << std::endl;
+  typedef Eigen::SparseMatrix<double, Eigen::RowMajor, int> Row;
+  const Eigen::Index n = 20000;
+  std::mt19937 rng(7);
+  std::uniform_int_distribution<int> col(0, int(n) - 1);
+  std::uniform_real_distribution<double> val(-1.0, 1.0);
+  std::vector<Eigen::Triplet<double, int>> T;
+  for (Eigen::Index i = 0; i < n; ++i)
+    for (int t = 0; t < 16; ++t) T.emplace_back(int(i), (t == 0) ? int(i) : col(rng), val(rng));
+  Row M(n, n);
+  M.setFromTriplets(T.begin(), T.end());
+  M.makeCompressed();
+  const EI::Csr_view V = EI::csr(M);
+  for (int r : {1, 2, 3, 5}) {
+    Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> X(n, r), B(n, r), D(n, r);
+    std::vector<char> mask(std::size_t(n * r), 0);
+    for (Eigen::Index i = 0; i < n; ++i)
+      for (int c = 0; c < r; ++c) {
+        X(i, c) = val(rng);
+        B(i, c) = val(rng);
+        D(i, c) = (i % 7 == 0) ? 0.5 : 0.0;
+        mask[std::size_t(i * r + c)] = (i % 53 == c) ? 1 : 0;
+      }
+    // reference: B − (M X + D ∘ X); where masked the product is 0 before the epilogue: B
+    Eigen::MatrixXd ref = B - (M * Eigen::MatrixXd(X) + Eigen::MatrixXd(D.cwiseProduct(X)));
+    for (Eigen::Index i = 0; i < n; ++i)
+      for (int c = 0; c < r; ++c)
+        if (mask[std::size_t(i * r + c)]) ref(i, c) = B(i, c);
+    std::vector<double> y_base(std::size_t(n * r)), y_dispatch(std::size_t(n * r));
+    const EI::Residual epilogue{B.data()};
+    auto run = [&](auto kernel, std::vector<double>& y) { kernel(V, X.data(), y.data(), r, 0, n, D.data(), mask.data(), X.data(), true, epilogue); };
+    switch (r) {
+    case 1: run(EI::sparse_rows_body<1, EI::Residual>, y_base); run(EI::sparse_rows<1, EI::Residual>, y_dispatch); break;
+    case 2: run(EI::sparse_rows_body<2, EI::Residual>, y_base); run(EI::sparse_rows<2, EI::Residual>, y_dispatch); break;
+    case 3: run(EI::sparse_rows_body<3, EI::Residual>, y_base); run(EI::sparse_rows<3, EI::Residual>, y_dispatch); break;
+    default: run(EI::sparse_rows_body<0, EI::Residual>, y_base); run(EI::sparse_rows<0, EI::Residual>, y_dispatch); break;
+    }
+    double d_base = 0, d_dispatch = 0, d_pair = 0, scale = 0;
+    for (Eigen::Index i = 0; i < n; ++i)
+      for (int c = 0; c < r; ++c) {
+        const std::size_t k = std::size_t(i * r + c);
+        scale = std::max(scale, std::abs(ref(i, c)));
+        d_base = std::max(d_base, std::abs(y_base[k] - ref(i, c)));
+        d_dispatch = std::max(d_dispatch, std::abs(y_dispatch[k] - ref(i, c)));
+        d_pair = std::max(d_pair, std::abs(y_dispatch[k] - y_base[k]));
+      }
+    const std::string cols = std::to_string(r) + " column(s)";
+    check(d_base <= 1e-13 * scale, "  baseline build against Eigen, " + cols, d_base / scale);
+    check(d_dispatch <= 1e-13 * scale, "  dispatched build against Eigen, " + cols, d_dispatch / scale);
+    if (!EI::has_avx2_fma())
+      check(d_pair == 0.0, "  without AVX2 + FMA both calls are the baseline build: bitwise equal, " + cols);
+    else
+      check(d_pair <= 1e-13 * scale, "  the two builds agree to rounding, " + cols, d_pair / scale);
+  }
+}
+
 // The Ritz values that the PCG coefficients give (`lanczos_ritz_values()`, the
 // preconditioner diagnostic of the trace build) against the eigenvalues of M⁻¹A from a
 // dense eigensolver: Jacobi-preconditioned CG on a small SPD matrix with spread
@@ -950,6 +1017,7 @@ static void test_decomposition_against_tight_solves()
 
 int main()
 {
+  test_cpu_dispatch();
   test_lanczos_ritz_values();
   test_storage_conversions();
   test_decomposition_against_tight_solves();

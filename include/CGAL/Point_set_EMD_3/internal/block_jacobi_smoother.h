@@ -10,6 +10,7 @@
 #define CGAL_POINT_SET_EMD_3_INTERNAL_BLOCK_JACOBI_SMOOTHER_H
 
 #include <CGAL/assertions.h>
+#include <CGAL/Point_set_EMD_3/internal/cpu_dispatch.h>
 
 #include <Eigen/Cholesky>
 #include <Eigen/Core>
@@ -306,8 +307,8 @@ private:
   // column of M, so that the inner loop over the rows is independent (vectorised);
   // every y_u is summed in double in the order of v, whatever R.
   template <int R>
-  static void block_times(const float* M, const double* x, double* y, int s, int stride,
-                          double omega, bool add)
+  CGAL_POINT_SET_EMD_3_KERNEL_BODY static void block_times_body(const float* M, const double* x, double* y,
+                                                                int s, int stride, double omega, bool add)
   {
     double acc[max_block_size * R];
     for(int k = 0; k < s * R; ++k) acc[k] = 0.;
@@ -323,6 +324,29 @@ private:
         double& o = y[std::size_t(u) * std::size_t(stride) + std::size_t(c)];
         o = add ? o + omega * acc[u * R + c] : omega * acc[u * R + c];
       }
+  }
+
+#ifdef CGAL_POINT_SET_EMD_3_CPU_DISPATCH
+  template <int R>
+  CGAL_POINT_SET_EMD_3_TARGET_AVX2_FMA static void block_times_avx2(const float* M, const double* x, double* y,
+                                                                    int s, int stride, double omega, bool add)
+  {
+    block_times_body<R>(M, x, y, s, stride, omega, add);
+  }
+#endif
+
+  // block_times_body(), in its AVX2 + FMA build where the processor has it (cpu_dispatch.h)
+  template <int R>
+  static void block_times(const float* M, const double* x, double* y, int s, int stride,
+                          double omega, bool add)
+  {
+#ifdef CGAL_POINT_SET_EMD_3_CPU_DISPATCH
+    if(has_avx2_fma()) {
+      block_times_avx2<R>(M, x, y, s, stride, omega, add);
+      return;
+    }
+#endif
+    block_times_body<R>(M, x, y, s, stride, omega, add);
   }
 
   // block_times() for all r columns of the rows [b, b + s) of the row-major blocks x, y.

@@ -9,6 +9,7 @@
 
 #include <CGAL/assertions.h>
 #include <CGAL/Point_set_EMD_3/internal/block_jacobi_smoother.h>
+#include <CGAL/Point_set_EMD_3/internal/cpu_dispatch.h>
 #include <CGAL/Point_set_EMD_3/internal/huge_pages.h>
 #include <CGAL/Point_set_EMD_3/internal/locality.h>
 #include <CGAL/Point_set_EMD_3/internal/sparse_cholesky.h>
@@ -109,7 +110,8 @@ struct Jacobi_step
 // time, the R sums then stay in registers; R = 0: any r).  Every column is summed in
 // the order of the one-column case.
 template <int R, class Epilogue>
-void sparse_rows(const Csr_view& M, const double* X, double* Y, Eigen::Index r, Eigen::Index b,
+CGAL_POINT_SET_EMD_3_KERNEL_BODY void
+sparse_rows_body(const Csr_view& M, const double* X, double* Y, Eigen::Index r, Eigen::Index b,
                  Eigen::Index e, const double* diag, const char* mask, const double* V,
                  bool per_column, const Epilogue& epilogue)
 {
@@ -140,6 +142,32 @@ void sparse_rows(const Csr_view& M, const double* X, double* Y, Eigen::Index r, 
       for(Eigen::Index c = 0; c < nc; ++c) Y[i * r + c0 + c] = epilogue(i * r + c0 + c, s[c]);
     }
   }
+}
+
+#ifdef CGAL_POINT_SET_EMD_3_CPU_DISPATCH
+template <int R, class Epilogue>
+CGAL_POINT_SET_EMD_3_TARGET_AVX2_FMA void
+sparse_rows_avx2(const Csr_view& M, const double* X, double* Y, Eigen::Index r, Eigen::Index b,
+                 Eigen::Index e, const double* diag, const char* mask, const double* V,
+                 bool per_column, const Epilogue& epilogue)
+{
+  sparse_rows_body<R>(M, X, Y, r, b, e, diag, mask, V, per_column, epilogue);
+}
+#endif
+
+// sparse_rows_body(), in its AVX2 + FMA build where the processor has it (cpu_dispatch.h)
+template <int R, class Epilogue>
+void sparse_rows(const Csr_view& M, const double* X, double* Y, Eigen::Index r, Eigen::Index b,
+                 Eigen::Index e, const double* diag, const char* mask, const double* V,
+                 bool per_column, const Epilogue& epilogue)
+{
+#ifdef CGAL_POINT_SET_EMD_3_CPU_DISPATCH
+  if(has_avx2_fma()) {
+    sparse_rows_avx2<R>(M, X, Y, r, b, e, diag, mask, V, per_column, epilogue);
+    return;
+  }
+#endif
+  sparse_rows_body<R>(M, X, Y, r, b, e, diag, mask, V, per_column, epilogue);
 }
 
 /// Y = epilogue(M X (+ diag ∘ V when `diag` is given; V = X if `V` is nullptr)), rows i

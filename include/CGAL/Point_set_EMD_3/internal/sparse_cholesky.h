@@ -11,6 +11,7 @@
 #define CGAL_POINT_SET_EMD_3_INTERNAL_SPARSE_CHOLESKY_H
 
 #include <CGAL/assertions.h>
+#include <CGAL/Point_set_EMD_3/internal/cpu_dispatch.h>
 
 #include <Eigen/Core>
 #include <Eigen/SparseCore>
@@ -96,15 +97,30 @@ public:
     const std::size_t n = m_perm.size();
     double* y = m_y.data();
     for(std::size_t k = 0; k < n; ++k) y[k] = b[m_perm[k]];
-    forward_substitution(y);
-    backward_substitution(y);
+#ifdef CGAL_POINT_SET_EMD_3_CPU_DISPATCH
+    if(has_avx2_fma())
+      substitutions_avx2(y);
+    else
+#endif
+      substitutions(y);
     for(std::size_t k = 0; k < n; ++k) x[m_perm[k]] = y[k];
   }
 
 private:
+  CGAL_POINT_SET_EMD_3_KERNEL_BODY void substitutions(double* y) const
+  {
+    forward_substitution(y);
+    backward_substitution(y);
+  }
+
+#ifdef CGAL_POINT_SET_EMD_3_CPU_DISPATCH
+  // substitutions() in its AVX2 + FMA build (cpu_dispatch.h)
+  CGAL_POINT_SET_EMD_3_TARGET_AVX2_FMA void substitutions_avx2(double* y) const { substitutions(y); }
+#endif
+
   // L̃ y' = y.  Supernode s: columns [super[s], super[s+1]), its rows m_rows[pi[s] ..
   // pi[s+1]) (the first ones are its columns), values column-major from px[s].
-  void forward_substitution(double* y) const
+  CGAL_POINT_SET_EMD_3_KERNEL_BODY void forward_substitution(double* y) const
   {
     double* w = m_w.data();
     for(std::size_t s = 0; s + 1 < m_super.size(); ++s) {
@@ -123,7 +139,7 @@ private:
   }
 
   // L̃ᵀ y' = y, supernodes and their columns in reverse order.
-  void backward_substitution(double* y) const
+  CGAL_POINT_SET_EMD_3_KERNEL_BODY void backward_substitution(double* y) const
   {
     double* w = m_w.data();
     for(std::size_t s = m_super.size() - 1; s-- > 0;) {
@@ -141,7 +157,7 @@ private:
 
   // Σ_{i∈[b, e)} col[i] w[i] in four partial sums (a single chain would wait on the
   // latency of every addition).
-  static double dot(const float* col, const double* w, int b, int e)
+  CGAL_POINT_SET_EMD_3_KERNEL_BODY static double dot(const float* col, const double* w, int b, int e)
   {
     double s0 = 0., s1 = 0., s2 = 0., s3 = 0.;
     int i = b;
