@@ -609,11 +609,8 @@ int main(int argc, char** argv)
               obt ? obt : "(unset)", EMD::internal::openblas_threads(), sysconf(_SC_NPROCESSORS_ONLN));
   for (const std::string& lib : loaded_blas())
     std::printf("loaded: %s\n", lib.c_str());
-#ifdef __AVX2__
-  std::printf("solver kernels: compiled for AVX2 (this build's flags)\n");
-#else
-  std::printf("solver kernels: %s\n", EMD::internal::has_avx2_fma() ? "AVX2 + FMA build, chosen at run time"
-                                                                      : "x86-64 baseline build");
-#endif
+  std::printf("solver kernels: %s\n", EMD::internal::has_avx2_fma()
+                                         ? "AVX2 + FMA build, chosen at run time"
+                                         : "the build of this program's compiler flags (no run-time choice)");
   return scaling ? scaling_main(runs, large_runs, sizes, max_points) : table1_main(runs, rows, max_points, bilateral);
 }

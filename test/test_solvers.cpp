@@ -838,15 +838,21 @@ static void test_storage_conversions()
   check(X.rows() == (1 << 20) && X.cols() == 2, "resize_on_huge_pages: dimensions");
 }
 
-// The AVX2 + FMA build of the sparse row kernel (internal/cpu_dispatch.h), chosen at run
-// time, against its baseline build and against Eigen's product: a random 20000 x 20000
-// matrix of 16 entries per row, 1, 2, 3 and 5 columns, with the per-column diagonal,
-// mask and the residual epilogue of the envelope operator.  Without the dispatch (or on
-// a processor without AVX2 + FMA) the two calls are the same function: bitwise equal.
+// The run-time AVX2 + FMA build of the kernels (internal/cpu_dispatch.h) against their
+// baseline build:
+// - the sparse row kernel against Eigen's product: a random 20000 x 20000 matrix of 16
+//   entries per row, 1, 2, 3 and 5 columns, with the per-column diagonal, mask and the
+//   residual epilogue of the envelope operator;
+// - that the dispatched call does run the fused multiply-adds: on a row 1·(−1) +
+//   (1+2⁻³⁰)·(1+2⁻³⁰), and on a 2 x 2 smoother block likewise, the baseline gives the
+//   twice-rounded sum and the FMA build the once-rounded one, which differ by 2⁻⁶⁰.
+// Without the dispatch (or on a processor without AVX2 + FMA) the two calls are the
+// same function: bitwise equal.
 static void test_cpu_dispatch()
 {
-  std::cout << "Kernels: run-time AVX2 + FMA build ("
-            << (EI::has_avx2_fma() ? "in use" : "not in use") << ") against the baseline build" << std::endl;
+  const bool fma = EI::has_avx2_fma();
+  std::cout << "Kernels: the run-time AVX2 + FMA build (" << (fma ? "in use" : "not in use")
+            << ") against the build of the program's flags" << std::endl;
   typedef Eigen::SparseMatrix<double, Eigen::RowMajor, int> Row;
   const Eigen::Index n = 20000;
   std::mt19937 rng(7);
@@ -876,12 +882,17 @@ static void test_cpu_dispatch()
         if (mask[std::size_t(i * r + c)]) ref(i, c) = B(i, c);
     std::vector<double> y_base(std::size_t(n * r)), y_dispatch(std::size_t(n * r));
     const EI::Residual epilogue{B.data()};
-    auto run = [&](auto kernel, std::vector<double>& y) { kernel(V, X.data(), y.data(), r, 0, n, D.data(), mask.data(), X.data(), true, epilogue); };
+    auto body = [&](auto R) {
+      EI::sparse_rows_body<decltype(R)::value>(V, X.data(), y_base.data(), r, 0, n, D.data(), mask.data(), X.data(), true, epilogue);
+    };
+    auto dispatched = [&](auto R) {
+      EI::sparse_rows<decltype(R)::value>(V, X.data(), y_dispatch.data(), r, 0, n, D.data(), mask.data(), X.data(), true, epilogue);
+    };
     switch (r) {
-    case 1: run(EI::sparse_rows_body<1, EI::Residual>, y_base); run(EI::sparse_rows<1, EI::Residual>, y_dispatch); break;
-    case 2: run(EI::sparse_rows_body<2, EI::Residual>, y_base); run(EI::sparse_rows<2, EI::Residual>, y_dispatch); break;
-    case 3: run(EI::sparse_rows_body<3, EI::Residual>, y_base); run(EI::sparse_rows<3, EI::Residual>, y_dispatch); break;
-    default: run(EI::sparse_rows_body<0, EI::Residual>, y_base); run(EI::sparse_rows<0, EI::Residual>, y_dispatch); break;
+    case 1: body(std::integral_constant<int, 1>()); dispatched(std::integral_constant<int, 1>()); break;
+    case 2: body(std::integral_constant<int, 2>()); dispatched(std::integral_constant<int, 2>()); break;
+    case 3: body(std::integral_constant<int, 3>()); dispatched(std::integral_constant<int, 3>()); break;
+    default: body(std::integral_constant<int, 0>()); dispatched(std::integral_constant<int, 0>()); break;
     }
     double d_base = 0, d_dispatch = 0, d_pair = 0, scale = 0;
     for (Eigen::Index i = 0; i < n; ++i)
@@ -893,12 +904,41 @@ static void test_cpu_dispatch()
         d_pair = std::max(d_pair, std::abs(y_dispatch[k] - y_base[k]));
       }
     const std::string cols = std::to_string(r) + " column(s)";
-    check(d_base <= 1e-13 * scale, "  baseline build against Eigen, " + cols, d_base / scale);
-    check(d_dispatch <= 1e-13 * scale, "  dispatched build against Eigen, " + cols, d_dispatch / scale);
-    if (!EI::has_avx2_fma())
-      check(d_pair == 0.0, "  without AVX2 + FMA both calls are the baseline build: bitwise equal, " + cols);
+    check(d_base <= 1e-13 * scale, "  sparse rows, the program's build against Eigen, " + cols, d_base / scale);
+    check(d_dispatch <= 1e-13 * scale, "  sparse rows, the dispatched call against Eigen, " + cols, d_dispatch / scale);
+    if (!fma)
+      check(d_pair == 0.0, "  sparse rows: both calls are the program's build, bitwise equal, " + cols);
     else
-      check(d_pair <= 1e-13 * scale, "  the two builds agree to rounding, " + cols, d_pair / scale);
+      check(d_pair <= 1e-13 * scale, "  sparse rows: the two builds agree to rounding, " + cols, d_pair / scale);
+  }
+
+  // a row whose sum tells one rounding from two
+  const double e30 = std::ldexp(1.0, -30), twice = std::ldexp(1.0, -29), once = twice + std::ldexp(1.0, -60);
+  Row F(1, 2);
+  F.insert(0, 0) = 1.0;
+  F.insert(0, 1) = 1.0 + e30;
+  F.makeCompressed();
+  const double x2[2] = {-1.0, 1.0 + e30};
+  double y_body = 0, y_call = 0;
+  EI::sparse_rows_body<1>(EI::csr(F), x2, &y_body, 1, 0, 1, nullptr, nullptr, nullptr, false, EI::Store());
+  EI::sparse_rows<1>(EI::csr(F), x2, &y_call, 1, 0, 1, nullptr, nullptr, nullptr, false, EI::Store());
+  // a 2 x 2 block (column-major, float) whose first row does the same: 1·(−1) + (1+2⁻²⁰)·(1+2⁻⁴⁰)
+  const float blk[4] = {1.0f, 0.0f, 1.0f + std::ldexp(1.0f, -20), 1.0f};
+  const double xb[2] = {-1.0, 1.0 + std::ldexp(1.0, -40)};
+  const double b_twice = std::ldexp(1.0, -20) + std::ldexp(1.0, -40), b_once = b_twice + std::ldexp(1.0, -60);
+  double yb_body[2] = {0, 0}, yb_call[2] = {0, 0};
+  EI::Block_jacobi_smoother::block_times_body<1>(blk, xb, yb_body, 2, 1, 1.0, false);
+  EI::Block_jacobi_smoother::block_times<1>(blk, xb, yb_call, 2, 1, 1.0, false);
+  if (fma) {
+    check(y_body == twice && y_call == once,
+          "  sparse rows: baseline build rounds twice, the dispatched call once (FMA)", y_call - y_body);
+    check(yb_body[0] == b_twice && yb_call[0] == b_once,
+          "  smoother block: baseline build rounds twice, the dispatched call once (FMA)", yb_call[0] - yb_body[0]);
+  } else {
+    check(y_body == y_call && (y_body == twice || y_body == once),
+          "  sparse rows: the same function either way (one or two roundings, by the program's flags)");
+    check(yb_body[0] == yb_call[0] && (yb_body[0] == b_twice || yb_body[0] == b_once),
+          "  smoother block: the same function either way");
   }
 }
 

@@ -72,6 +72,54 @@ public:
   /// Blocks are at most this large (`build()` clamps the size).
   static constexpr int max_block_size = 64;
 
+  // y = ω M x (or y += ω M x) for an s x s column-major M (s <= max_block_size) and R
+  // columns of x and y at stride `stride` (rows of a row-major block).  Column by
+  // column of M, so that the inner loop over the rows is independent (vectorised);
+  // every y_u is summed in double in the order of v, whatever R.
+  template <int R>
+  CGAL_POINT_SET_EMD_3_KERNEL_BODY static void block_times_body(const float* M, const double* x, double* y,
+                                                                int s, int stride, double omega, bool add)
+  {
+    double acc[max_block_size * R];
+    for(int k = 0; k < s * R; ++k) acc[k] = 0.;
+    for(int v = 0; v < s; ++v) {
+      const float* m = M + std::size_t(v) * std::size_t(s);
+      double xv[R];
+      for(int c = 0; c < R; ++c) xv[c] = x[std::size_t(v) * std::size_t(stride) + std::size_t(c)];
+      for(int u = 0; u < s; ++u)
+        for(int c = 0; c < R; ++c) acc[u * R + c] += double(m[u]) * xv[c];
+    }
+    for(int u = 0; u < s; ++u)
+      for(int c = 0; c < R; ++c) {
+        double& o = y[std::size_t(u) * std::size_t(stride) + std::size_t(c)];
+        o = add ? o + omega * acc[u * R + c] : omega * acc[u * R + c];
+      }
+  }
+
+#ifdef CGAL_POINT_SET_EMD_3_CPU_DISPATCH
+  template <int R>
+  CGAL_POINT_SET_EMD_3_TARGET_AVX2_FMA static void block_times_avx2(const float* M, const double* x, double* y,
+                                                                    int s, int stride, double omega, bool add)
+  {
+    block_times_body<R>(M, x, y, s, stride, omega, add);
+  }
+#endif
+
+  // block_times_body(), in its AVX2 + FMA build where the processor has it (cpu_dispatch.h;
+  // public for the test of both builds)
+  template <int R>
+  static void block_times(const float* M, const double* x, double* y, int s, int stride,
+                          double omega, bool add)
+  {
+#ifdef CGAL_POINT_SET_EMD_3_CPU_DISPATCH
+    if(has_avx2_fma()) {
+      block_times_avx2<R>(M, x, y, s, stride, omega, add);
+      return;
+    }
+#endif
+    block_times_body<R>(M, x, y, s, stride, omega, add);
+  }
+
   typedef Eigen::SparseMatrix<double, Eigen::ColMajor, int> SpMat;
 
   /// `L` (n x n, compressed) and the compressed row-major arrays of L (`row_ptr`,
@@ -300,53 +348,6 @@ private:
     for(int u = 0; u < s; ++u)
       if(is_anchor[std::size_t(b + u)])
         for(int v = 0; v < s; ++v) X[std::size_t(u + v * s)] = X[std::size_t(v + u * s)] = 0.;
-  }
-
-  // y = ω M x (or y += ω M x) for an s x s column-major M (s <= max_block_size) and R
-  // columns of x and y at stride `stride` (rows of a row-major block).  Column by
-  // column of M, so that the inner loop over the rows is independent (vectorised);
-  // every y_u is summed in double in the order of v, whatever R.
-  template <int R>
-  CGAL_POINT_SET_EMD_3_KERNEL_BODY static void block_times_body(const float* M, const double* x, double* y,
-                                                                int s, int stride, double omega, bool add)
-  {
-    double acc[max_block_size * R];
-    for(int k = 0; k < s * R; ++k) acc[k] = 0.;
-    for(int v = 0; v < s; ++v) {
-      const float* m = M + std::size_t(v) * std::size_t(s);
-      double xv[R];
-      for(int c = 0; c < R; ++c) xv[c] = x[std::size_t(v) * std::size_t(stride) + std::size_t(c)];
-      for(int u = 0; u < s; ++u)
-        for(int c = 0; c < R; ++c) acc[u * R + c] += double(m[u]) * xv[c];
-    }
-    for(int u = 0; u < s; ++u)
-      for(int c = 0; c < R; ++c) {
-        double& o = y[std::size_t(u) * std::size_t(stride) + std::size_t(c)];
-        o = add ? o + omega * acc[u * R + c] : omega * acc[u * R + c];
-      }
-  }
-
-#ifdef CGAL_POINT_SET_EMD_3_CPU_DISPATCH
-  template <int R>
-  CGAL_POINT_SET_EMD_3_TARGET_AVX2_FMA static void block_times_avx2(const float* M, const double* x, double* y,
-                                                                    int s, int stride, double omega, bool add)
-  {
-    block_times_body<R>(M, x, y, s, stride, omega, add);
-  }
-#endif
-
-  // block_times_body(), in its AVX2 + FMA build where the processor has it (cpu_dispatch.h)
-  template <int R>
-  static void block_times(const float* M, const double* x, double* y, int s, int stride,
-                          double omega, bool add)
-  {
-#ifdef CGAL_POINT_SET_EMD_3_CPU_DISPATCH
-    if(has_avx2_fma()) {
-      block_times_avx2<R>(M, x, y, s, stride, omega, add);
-      return;
-    }
-#endif
-    block_times_body<R>(M, x, y, s, stride, omega, add);
   }
 
   // block_times() for all r columns of the rows [b, b + s) of the row-major blocks x, y.

@@ -10,17 +10,20 @@
 // only calls the body (the compiler then generates the body for AVX2 + FMA), and
 // called through `has_avx2_fma()`.
 //
-// Off when the program is compiled with AVX2 already (-mavx2, -march=native: the body
-// is then that build), with compilers other than GCC and Clang, on other processors,
-// or when CGAL_POINT_SET_EMD_3_NO_CPU_DISPATCH is defined.  Results differ in the last
-// bits between the two builds (FMA rounds once where multiply-then-add rounds twice);
-// on one machine they are always the same.
+// Off when the program is compiled for AVX2 and FMA already (-mavx2 -mfma, or
+// -march=native on such a processor: the body is then that build), with compilers
+// other than GCC and Clang (and with clang-cl), on other processors, or when
+// CGAL_POINT_SET_EMD_3_NO_CPU_DISPATCH is defined; define it (or not) in every
+// translation unit of a program alike, since it changes the definition of inline
+// functions.  Results differ in the last bits between the two builds (a fused
+// multiply-add rounds once where a multiply then an add round twice); one binary on
+// one machine always gives the same results.
 
 #ifndef CGAL_POINT_SET_EMD_3_INTERNAL_CPU_DISPATCH_H
 #define CGAL_POINT_SET_EMD_3_INTERNAL_CPU_DISPATCH_H
 
 #if !defined(CGAL_POINT_SET_EMD_3_NO_CPU_DISPATCH) && (defined(__GNUC__) || defined(__clang__)) && \
-    defined(__x86_64__) && !defined(__AVX2__)
+    !defined(_MSC_VER) && defined(__x86_64__) && !(defined(__AVX2__) && defined(__FMA__))
 #  define CGAL_POINT_SET_EMD_3_CPU_DISPATCH 1
 #  define CGAL_POINT_SET_EMD_3_TARGET_AVX2_FMA __attribute__((target("avx2,fma")))
 #  define CGAL_POINT_SET_EMD_3_KERNEL_BODY __attribute__((always_inline)) inline

@@ -85,17 +85,17 @@ inline Csr_view transposed_csr(const Eigen::SparseMatrix<double, Eigen::ColMajor
 /// pass over the vectors less per operation.
 struct Store
 {
-  double operator()(Eigen::Index, double s) const { return s; }
+  CGAL_POINT_SET_EMD_3_KERNEL_BODY double operator()(Eigen::Index, double s) const { return s; }
 };
 struct Residual
 {
   const double* B;
-  double operator()(Eigen::Index k, double s) const { return B[k] - s; }
+  CGAL_POINT_SET_EMD_3_KERNEL_BODY double operator()(Eigen::Index k, double s) const { return B[k] - s; }
 };
 struct Add
 {
   const double* U;
-  double operator()(Eigen::Index k, double s) const { return U[k] + s; }
+  CGAL_POINT_SET_EMD_3_KERNEL_BODY double operator()(Eigen::Index k, double s) const { return U[k] + s; }
 };
 struct Jacobi_step
 {
@@ -103,7 +103,7 @@ struct Jacobi_step
   const double* w;
   double omega;
   const double* B;
-  double operator()(Eigen::Index k, double s) const { return U[k] + (omega * w[k]) * (B[k] - s); }
+  CGAL_POINT_SET_EMD_3_KERNEL_BODY double operator()(Eigen::Index k, double s) const { return U[k] + (omega * w[k]) * (B[k] - s); }
 };
 
 // Rows [b, e) of sparse_times_block() for a block of r columns (R = r known at compile
