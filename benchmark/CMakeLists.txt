@@ -10,3 +10,8 @@ endif()
 # Table 1 of the paper and the scaling study (owner: issue 4, see benchmark/README.md).
 add_executable(table1 table1.cpp)
 target_link_libraries(table1 PRIVATE CGAL::Point_set_EMD_3)
+
+# Denoising quality against CGAL's smoothers and MeshLab's RIMLS (benchmark/README.md).
+add_executable(denoising_quality denoising_quality.cpp)
+target_link_libraries(denoising_quality PRIVATE CGAL::Point_set_EMD_3)
+target_include_directories(denoising_quality PRIVATE ${PROJECT_SOURCE_DIR}/test/include)
