@@ -31,23 +31,30 @@ namespace CGAL {
    Eq. 23), as the paper does for denoising (Section 5.3). Like
    `CGAL::jet_smooth_point_set()`, only the positions change.
 
-   Defaults that depart from the paper's, for denoising (measured on noisy cubes and
-   capped cylinders, Gaussian noise σ = 0.5 h and 1 h, k = 15, against
-   `CGAL::jet_smooth_point_set()`; see the issue note):
-   - `tau` (Eq. 11) = 0.5 instead of the decomposition's 0.1 (both relative to the
-     mean |L_ii|). The residue of an EMD of a noisy signal is not the low-pass part
-     of the signal: the mean envelopes leak noise into low frequencies. Eq. 11 maps
-     a signal error at the eigenvalue λ of L to a displacement λ / (λ² + (τ s)²),
-     which peaks at λ = τ s with gain 1 / (2 τ s); with τ = 0.1 the leaked
-     low-frequency residue error moved the points more than the noise did (noisy
-     cube, σ = 0.5 h: RMS 0.42 h, against 0.25 h for jet smoothing).
+   Defaults that depart from the paper's, for denoising (measured with
+   `benchmark/denoising_quality` on eight shapes with exact distances, Gaussian
+   noise σ = 0.5-3 h, k = 15-30, against CGAL's jet, bilateral and WLOP smoothing
+   and MeshLab's RIMLS; benchmark/README.md):
+   - `feature_aware_laplacian` = `true` with Algorithm 2: the signal and the
+     reconstruction use an operator that cuts across sharp edges and thin sheets,
+     with normals that do not average across edges (see
+     `Point_set_EMD_3::Point_set_mode_decomposition::compute()` and the user
+     manual). Without it the RMS error within 2 h of the edges was 0.6-0.9 h at
+     σ = 0.5 h, worse than jet smoothing's 0.29 h; with it 0.15-0.2 h on the cube.
+   - `tau` (Eq. 11) = 0.25 (0.5 without the feature-aware operator) instead of
+     the decomposition's 0.1 (both relative to the mean |L_ii|). The residue of an
+     EMD of a noisy signal is not the low-pass part of the signal: the mean
+     envelopes leak noise into low frequencies, and Eq. 11 maps a signal error at
+     the eigenvalue λ of L to a displacement λ / (λ² + (τ s)²), which peaks at
+     λ = τ s with gain 1 / (2 τ s); with τ = 0.1 the leaked low-frequency residue
+     error moved the points more than the noise did. With the feature-aware
+     operator, 0.5 → 0.25 lowered the edge error most; 0.15 was worse near edges.
    - the whole denoising (normals, D, L, decomposition, reconstruction) is run
      `number_of_passes` (default 3) times, each pass on the output of the previous
-     one, as many point-set filters
-     are iterated: the larger τ removes less noise per pass. No single-pass τ
-     served both noise levels (cube, one pass: τ = 0.3 gave 0.20 h at σ = 0.5 h but
-     0.64 h at σ = 1 h; τ = 0.1 gave 0.42 h and 1.15 h); three passes of τ = 0.5
-     give 0.17 h and 0.39 h (jet: 0.25 h and 0.58 h).
+     one, as many point-set filters are iterated.
+   - `noise_level` (σ of the offset gate that keeps the far side of a thin sheet
+     out of the operator): estimated on the first pass and kept for the later
+     ones, whose points are smoother but whose sheets are as far apart.
    - `gamma` (Eq. 21) = 3 instead of 6: with noise of the order of the spacing the
      lower envelope followed at a convex edge (Eq. 22) lies on the noise minima, so a
      sharper shock pushes edge points outwards by a fraction of σ.
@@ -62,7 +69,8 @@ namespace CGAL {
           `Point_set_EMD_3::Point_set_mode_decomposition::compute()`
           (`point_map`, which must be writable here, `normal_map`, `callback`,
           `number_of_imfs` = 3 by default, `decomposition_algorithm`, `mu`,
-          `gamma` = 3 by default, `tau` = 0.5 by default, `alpha`, `theta`, ...) and
+          `gamma` = 3 by default, `tau` = 0.25 by default, `alpha`, `theta`,
+          `feature_aware_laplacian` = `true` by default, `noise_level`, ...) and
           `number_of_passes` (default 3, at least 1).
 
    \return `true` on completion, `false` if the callback cancelled; then the points are
@@ -100,8 +108,16 @@ bool emd_smooth_point_set(PointRange& points, unsigned int k,
     choose_parameter(get_parameter(np, CGAL::internal_np::callback), std::function<bool(double)>());
   const std::size_t imfs = EMD::internal::count_parameter(
     np, EMD::internal_np::number_of_imfs, "number_of_imfs", 3, 1, 1000);
-  const double tau = choose_parameter(get_parameter(np, EMD::internal_np::tau), 0.5);
+  const bool algorithm_2 = choose_parameter(get_parameter(np, EMD::internal_np::decomposition_algorithm),
+                                            EMD::Decomposition_algorithm::FEATURE_PRESERVING_EMD) ==
+                           EMD::Decomposition_algorithm::FEATURE_PRESERVING_EMD;
+  const bool feature_operator =
+    algorithm_2 && choose_parameter(get_parameter(np, EMD::internal_np::feature_aware_laplacian), true);
+  const double tau = choose_parameter(get_parameter(np, EMD::internal_np::tau), feature_operator ? 0.25 : 0.5);
   const double gamma = choose_parameter(get_parameter(np, EMD::internal_np::gamma), 3.0);
+  // σ of the offset gate: the user's, or the first pass's estimate, kept for the
+  // later passes (their points are smoother, but the sheets as far apart).
+  double noise = EMD::internal::optional_positive_parameter(np, EMD::internal_np::noise_level, "noise_level");
 
   // The copy's point map, a callback scaled to the pass and the defaults above are
   // put in front of the user's chain, so that they are found first; every other
@@ -119,11 +135,15 @@ bool emd_smooth_point_set(PointRange& points, unsigned int k,
           return callback((double(pass) + 0.8 * x) / double(passes));
         };
       EMD::Point_set_mode_decomposition<ConcurrencyTag> decomposition;
-      const bool done = decomposition.compute(indices, k,
-        EMD::parameters::number_of_imfs(imfs, EMD::parameters::tau(tau,
+      const auto pass_np = EMD::parameters::number_of_imfs(imfs, EMD::parameters::tau(tau,
+        EMD::parameters::feature_aware_laplacian(feature_operator,
           EMD::parameters::gamma(gamma, base_np.callback(pass_callback)))));
+      const bool done = noise > 0 ? decomposition.compute(indices, k, EMD::parameters::noise_level(noise, pass_np))
+                                  : decomposition.compute(indices, k, pass_np);
       if (!done)
         return false;
+      if (!(noise > 0))
+        noise = decomposition.noise_level();
       const std::vector<Eigen::Vector3d> p = decomposition.reconstruct(decomposition.residue());
       for (std::size_t i = 0; i < p.size(); ++i) {
         if (!p[i].allFinite())

@@ -12,12 +12,15 @@
 #include <CGAL/Point_set_EMD_3/internal/concurrency.h>
 #include <CGAL/Point_set_EMD_3/internal/decomposition.h>
 #include <CGAL/Point_set_EMD_3/internal/envelope_solver.h>
+#include <CGAL/Point_set_EMD_3/internal/feature_normals.h>
+#include <CGAL/Point_set_EMD_3/internal/feature_snapping.h>
 #include <CGAL/Point_set_EMD_3/internal/huge_pages.h>
 #include <CGAL/Point_set_EMD_3/internal/normals.h>
 #include <CGAL/Point_set_EMD_3/internal/operators.h>
 #include <CGAL/compute_laplacian_signal.h>
 
 #include <CGAL/Named_function_parameters.h>
+#include <CGAL/number_type_config.h>
 #include <CGAL/boost/graph/named_params_helper.h>
 #include <CGAL/tags.h>
 
@@ -70,7 +73,7 @@ namespace Point_set_EMD_3 {
    (LᵀL + (τ s)² I) U = Lᵀ(diag(f') N - L P) is solved by conjugate gradients with a
    preconditioner built once, at the first call: for τ >= about 0.07 (the default 0.1)
    the exact inverses of the system on patches of 24 points, and for τ >= about 0.24
-   (e.g. the 0.5 of `emd_smooth_point_set()`) Jacobi alone: the shift then keeps the
+   (e.g. the 0.25 and 0.5 of `emd_smooth_point_set()`) Jacobi alone: the shift then keeps the
    system well conditioned and no coarse space is worth its set-up; below 0.07 a
    two-level preconditioner. (The choice compares τ² with the mean diagonal of LᵀL,
    measured at about 1.2 (mean |L_ii|)² on noisy scans, hence the approximate values.)
@@ -123,6 +126,18 @@ public:
      with 6 IMFs); 1e-5 gave up to 1.3e-2, 9.6e-4 and 2.8e-3 h, and 1e-4 changed the
      late IMFs completely.
 
+     `feature_aware_laplacian` (default `false` here, `true` in `emd_smooth_point_set()`;
+     Algorithm 2 only) replaces, for the signal and the reconstruction, the operator of
+     the paper by one that cuts across sharp edges and thin sheets: normals that do not
+     average across edges (estimated over 60 neighbours; the user's `normal_map` is
+     kept), D (Eq. 13-16) voted with them, the Laplacian of Eq. 8 times a factor that
+     cuts neighbours of another normal and neighbours more than 2σ off the point's
+     tangent plane, and a reconstruction along the normals only, L U = (f' - f) N,
+     followed by a projection of points left on the wrong side of a neighbouring face.
+     The envelopes keep L_D of Eq. 17. σ is `noise_level` (a length), by default
+     estimated from the points (`noise_level()`). Each departure and the number behind
+     it: the user manual, "Choices the paper leaves open", and benchmark/README.md.
+
      \return `true` on completion, `false` if the callback cancelled.
      \throw Invalid_input as the foundation functions, and for out-of-range parameters.
   */
@@ -150,21 +165,57 @@ public:
     auto geometry = std::make_shared<internal::Local_geometry>();
     if (!internal::build_local_geometry<ConcurrencyTag>(std::move(cloud), k, *geometry, progress, 0.0, 0.1))
       return false;
+    const bool user_normals = !given.empty();
     std::vector<Vector> normals = internal::signal_normals<ConcurrencyTag>(std::move(given), *geometry);
+    const bool feature_aware = s.algorithm == Decomposition_algorithm::FEATURE_PRESERVING_EMD;
+    const bool feature_operator = feature_aware && s.feature_aware_laplacian;
+    double noise = 0, gate_sigma = 0;
+    std::shared_ptr<internal::Neighborhood> feature_neighborhood;
     progress.enter_stage(0.1, 0.15);
+    if (feature_operator) {
+      // The normals that do not blend across edges, over larger neighbourhoods
+      // (internal/feature_normals.h); the user's normals are kept as they are.
+      noise = internal::plane_fit_noise<ConcurrencyTag>(geometry->cloud, geometry->neighborhood);
+      feature_neighborhood = std::make_shared<internal::Neighborhood>();
+      const std::size_t kf = internal::feature_neighborhood_size(k, geometry->size());
+      if (!internal::compute_neighborhood<ConcurrencyTag>(geometry->cloud, unsigned(kf), *feature_neighborhood, progress))
+        return false;
+      if (!user_normals)
+        normals = internal::feature_aware_normals<ConcurrencyTag>(geometry->cloud, *feature_neighborhood, normals, noise);
+    }
     if (!progress.report(1.0))
       return false;
     std::vector<double> D;
     progress.enter_stage(0.15, 0.2);
-    if (!internal::structure_measure<ConcurrencyTag>(*geometry, theta, D, progress))
+    if (feature_operator) {
+      // Eq. 13-16 voted with the feature-aware normals
+      D = internal::structure_measure_with_normals<ConcurrencyTag>(
+        geometry->neighborhood, normals, theta > 0 ? theta : internal::default_theta(geometry->spacing));
+      if (!progress.report(1.0))
+        return false;
+    } else if (!internal::structure_measure<ConcurrencyTag>(*geometry, theta, D, progress))
       return false;
     internal::Row_matrix L;
     std::vector<double> areas; // shared by the isotropic and the feature-aware Laplacian
-    if (!internal::laplacian<ConcurrencyTag>(*geometry, alpha, {}, L, progress, 0.2, 0.3, &areas))
+    internal::Feature_weights normal_factor;
+    if (feature_operator) {
+      normal_factor.normals = &normals;
+      // The offset gate that keeps the far side of a thin sheet out of the rows,
+      // at 2σ from the point's sheet with scale σ (internal/laplacian.h): the plate
+      // 3 h thick at σ = 0.5 h went from 1.27 h to 0.17 h, the other shapes within
+      // ±3 % (benchmark/README.md). σ is the noise about the sheet
+      // (internal::sheet_noise()) unless the user gives `noise_level`.
+      gate_sigma = s.noise_level > 0
+                     ? s.noise_level
+                     : internal::sheet_noise<ConcurrencyTag>(geometry->cloud, *feature_neighborhood, normals, noise);
+      normal_factor.offset_gate = 2.0 * gate_sigma;
+      normal_factor.offset_scale = gate_sigma;
+    }
+    if (!internal::laplacian<ConcurrencyTag>(*geometry, alpha, {}, L, progress, 0.2, 0.3, &areas,
+                                             feature_operator ? &normal_factor : nullptr))
       return false;
     std::vector<double> f = internal::laplacian_signal(*geometry, L, normals);
 
-    const bool feature_aware = s.algorithm == Decomposition_algorithm::FEATURE_PRESERVING_EMD;
     Eigen::SparseMatrix<double> L_envelope;
     if (feature_aware) {
       internal::Row_matrix LD;
@@ -196,6 +247,9 @@ public:
     m_structure_measure = std::move(D);
     m_result = std::move(result);
     m_tau = tau * scale;
+    m_feature_operator = feature_operator;
+    m_feature_neighborhood = std::move(feature_neighborhood);
+    m_noise = gate_sigma;
     m_reconstruction.reset();
     m_last_displacement.resize(0, 3);
     return true;
@@ -222,6 +276,10 @@ public:
   const std::vector<Vector>& normals() const { return m_normals; }
   /// Sifting iterations per IMF (1 for Algorithm 2).
   const std::vector<std::size_t>& sifting_iterations() const { return m_result.sifting_iterations; }
+  /// The σ of the feature-aware operator's offset gate: the user's `noise_level`,
+  /// or the noise of the points about their own sheet, estimated
+  /// (`internal::sheet_noise()`); 0 when the operator is off.
+  double noise_level() const { return m_noise; }
   /// The mean nearest-neighbour distance h of the points.
   double spacing() const { return m_geometry ? m_geometry->spacing : 0.0; }
   /// The k nearest neighbours of point i.
@@ -266,8 +324,11 @@ public:
 #endif
     // L P' = diag(f') N with P' = P + U:  L U = diag(f') N - δ,  δ = L P.
     Eigen::MatrixXd rhs(Eigen::Index(n), 3);
+    // Feature-aware operator: L U = (f' - f) N, i.e. Eq. 11 with the tangential
+    // part of δ kept, so that the points move along their normals only.
     for (std::size_t i = 0; i < n; ++i)
-      rhs.row(Eigen::Index(i)) = (f_prime[i] * m_normals[i] - m_delta[i]).transpose();
+      rhs.row(Eigen::Index(i)) = m_feature_operator ? Vector((f_prime[i] - m_signal[i]) * m_normals[i]).transpose()
+                                                    : Vector(f_prime[i] * m_normals[i] - m_delta[i]).transpose();
     Eigen::MatrixXd U;
     if (m_reconstruction->is_factorized()) {
       U = m_reconstruction->solve_factorized(rhs);
@@ -284,10 +345,15 @@ public:
     if (!U.allFinite())
       throw Numerical_failure("the reconstruction (Eq. 12) produced non-finite positions");
     m_last_displacement = U;
-    std::vector<Vector> out(n);
+    std::vector<Vector> local(n);
     for (std::size_t i = 0; i < n; ++i)
-      out[i] = cloud.origin + (cloud.local[i] + U.row(Eigen::Index(i)).transpose());
-    return out;
+      local[i] = cloud.local[i] + U.row(Eigen::Index(i)).transpose();
+    if (m_feature_operator) // consistency with the faces at sharp edges (internal/feature_snapping.h)
+      local = internal::snap_to_neighbor_faces<ConcurrencyTag>(local, m_normals, *m_feature_neighborhood,
+                                                               30.0 * CGAL_PI / 180.0, 6, 2.5 * spacing());
+    for (Vector& p : local)
+      p += cloud.origin;
+    return local;
   }
 
   /// Factorises LᵀL + (τ s)² I (Eq. 12) now, once: every later `reconstruct()` is
@@ -352,6 +418,8 @@ private:
     s.sign_smoothing_iterations = internal::count_parameter(
       np, EMD::internal_np::sign_smoothing_iterations, "sign_smoothing_iterations", 10, 0, 1000);
     s.solver_tolerance = choose_parameter(get_parameter(np, EMD::internal_np::solver_tolerance), 1e-6);
+    s.feature_aware_laplacian = choose_parameter(get_parameter(np, EMD::internal_np::feature_aware_laplacian), false);
+    s.noise_level = internal::optional_positive_parameter(np, EMD::internal_np::noise_level, "noise_level");
     if (!(s.sd_threshold > 0 && std::isfinite(s.sd_threshold)))
       throw Invalid_input("sd_threshold must be finite and positive");
     if (!(s.mu >= 0 && std::isfinite(s.mu)))
@@ -387,6 +455,9 @@ private:
   std::vector<double> m_structure_measure;
   internal::Decomposition_result m_result;
   double m_tau = 0;
+  bool m_feature_operator = false;
+  std::shared_ptr<internal::Neighborhood> m_feature_neighborhood;
+  double m_noise = 0;
   std::unique_ptr<internal::Reconstruction_solver> m_reconstruction;
   std::vector<Vector> m_delta;
   Eigen::MatrixXd m_last_displacement;

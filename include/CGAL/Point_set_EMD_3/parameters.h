@@ -67,6 +67,8 @@ CGAL_EMD_TAG(scaling_coefficients)
 CGAL_EMD_TAG(feature_threshold)
 CGAL_EMD_TAG(solver_tolerance)
 CGAL_EMD_TAG(number_of_passes)
+CGAL_EMD_TAG(feature_aware_laplacian)
+CGAL_EMD_TAG(noise_level)
 #undef CGAL_EMD_TAG
 } // namespace internal_np
 
@@ -114,6 +116,8 @@ CGAL_EMD_PARAMETER(scaling_coefficients)      ///< φ_i of Eq. 23
 CGAL_EMD_PARAMETER(feature_threshold)         ///< t of Section 5.2
 CGAL_EMD_PARAMETER(solver_tolerance)          ///< tolerance of the iterative envelope solves
 CGAL_EMD_PARAMETER(number_of_passes)          ///< passes of `emd_smooth_point_set()`
+CGAL_EMD_PARAMETER(feature_aware_laplacian)   ///< Algorithm 2: edge-cutting signal and reconstruction (`bool`)
+CGAL_EMD_PARAMETER(noise_level)               ///< σ of the input's noise, a length (default: estimated)
 /// @}
 #undef CGAL_EMD_PARAMETER
 

@@ -42,6 +42,8 @@ struct Decomposition_settings
   double gamma = 6.0;
   std::size_t sign_smoothing_iterations = 10;
   double solver_tolerance = 1e-6;
+  bool feature_aware_laplacian = false; ///< the feature-aware operator of the denoising
+  double noise_level = 0;               ///< σ of the offset gate, a length; 0: estimated
 };
 
 /// Local maxima and minima of `s` over the k-neighbourhood (Section 3.2).

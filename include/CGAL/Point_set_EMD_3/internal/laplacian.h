@@ -37,6 +37,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <vector>
 
 namespace CGAL {
@@ -212,12 +213,81 @@ inline void correct_moments(const std::vector<Vec2>& t, std::vector<double>& w)
     w[a] *= std::max(0.0, 1.0 + c3.dot(phi3[a]));
 }
 
+/// The normal factor of the feature-aware operator (a departure from Eq. 17): a
+/// neighbour whose normal differs from the point's, the other face of a sharp
+/// edge, gets the factor exp(-((1 - n_i·n_j) / s)²), s = `normal_scale` (0.05 cuts
+/// at about 18°). It is applied after the moment correction, relative to the
+/// row's largest factor, so that a row keeps the weights of its own face and does
+/// not renormalise them: a renormalised row amplifies the noise of its few
+/// remaining neighbours (benchmark/README.md, "Feature-aware denoising").
+struct Feature_weights
+{
+  const std::vector<Vec3>* normals = nullptr; ///< oriented unit normals; none: no factor
+  double normal_scale = 0.05;
+  /// The offset gate, for thin sheets: a neighbour whose offset o from the point's
+  /// sheet exceeds `offset_gate` (see `apply_offset_gate()`; measured along the
+  /// bisector of both normals, which a sphere or a cylinder does not offset) gets
+  /// the further factor exp(-(|o| - gate)² / (2 `offset_scale`²)). 0: no gate.
+  double offset_gate = 0, offset_scale = 0;
+};
+
+/// The offset gate of row i, added to the log factors `lg`. The offsets are taken
+/// along the bisector of both normals and relative to the level of the point's own
+/// sheet: the mode of the offsets of the neighbours of like normal, found by mean
+/// shift from the point's own offset (0) with bandwidth 1.5 σ. Relative to the
+/// point itself, its own noise would cut the neighbours on the far side of it from
+/// the surface (cube, σ = 3 h: 1.91 h instead of 1.14 h without a gate); relative to
+/// the median, the far sheet, which holds up to 11 of the 15 neighbours of a point
+/// of the 3 h plate, would set the level (plate, σ = 0.5 h: 0.84 h; 0.18 h with
+/// the mode; benchmark/README.md).
+inline void apply_offset_gate(const Local_points& cloud, const Neighborhood& nb, const std::vector<Vec3>& N,
+                              const Feature_weights& fw, std::size_t i, std::vector<double>& lg)
+{
+  const std::size_t k = nb.k;
+  const std::size_t* nbr = nb.neighbors(i);
+  thread_local std::vector<double> off;
+  off.assign(k, 0.0);
+  thread_local std::vector<char> valid, like;
+  valid.assign(k, 0);
+  like.assign(k, 0);
+  for (std::size_t a = 0; a < k; ++a) {
+    const Vec3 b = N[i] + N[nbr[a]];
+    const double len = b.norm();
+    if (len > 1e-6) { // opposite normals are cut by the normal factor already
+      off[a] = b.dot(cloud.local[nbr[a]] - cloud.local[i]) / len;
+      valid[a] = 1;
+      like[a] = N[i].dot(N[nbr[a]]) > 0.9;
+    }
+  }
+  const double inv_bw = 1.0 / (2.0 * std::pow(1.5 * fw.offset_scale, 2));
+  double level = 0;
+  for (int it = 0; it < 5; ++it) {
+    double sw = std::exp(-level * level * inv_bw), so = 0; // the point itself, at 0
+    for (std::size_t a = 0; a < k; ++a)
+      if (like[a]) {
+        const double d = off[a] - level;
+        const double kw = std::exp(-d * d * inv_bw);
+        sw += kw;
+        so += kw * off[a];
+      }
+    if (!(sw > 0))
+      break;
+    level = so / sw;
+  }
+  for (std::size_t a = 0; a < k; ++a)
+    if (valid[a]) {
+      const double excess = std::max(0.0, std::abs(off[a] - level) - fw.offset_gate) / fw.offset_scale;
+      lg[a] -= 0.5 * excess * excess;
+    }
+}
+
 /// Weights W_ij of row i (one per neighbour, in neighbour order).
 /// `D` empty: isotropic weights of Eq. 4; otherwise feature-aware, Eq. 17.
 inline void laplacian_row_weights(const Local_points& cloud, const Neighborhood& nb,
                                   const std::vector<Local_frame>& frames,
                                   const std::vector<double>& A, const std::vector<double>& D,
-                                  double alpha, std::size_t i, std::vector<double>& w)
+                                  double alpha, std::size_t i, std::vector<double>& w,
+                                  const Feature_weights* fw = nullptr)
 {
   const std::size_t k = nb.k;
   const std::size_t* nbr = nb.neighbors(i);
@@ -242,6 +312,23 @@ inline void laplacian_row_weights(const Local_points& cloud, const Neighborhood&
     t[a] = tangent_coordinates(frames[i], cloud.local[j] - cloud.local[i]);
   }
   correct_moments(t, w);
+  if (fw && fw->normals) {
+    // in the log domain, relative to the largest factor, so that none underflows
+    const std::vector<Vec3>& N = *fw->normals;
+    thread_local std::vector<double> lg;
+    lg.resize(k);
+    double top = -std::numeric_limits<double>::infinity();
+    for (std::size_t a = 0; a < k; ++a) {
+      const double e = (1.0 - N[i].dot(N[nbr[a]])) / fw->normal_scale;
+      lg[a] = -e * e;
+    }
+    if (fw->offset_scale > 0)
+      apply_offset_gate(cloud, nb, N, *fw, i, lg);
+    for (std::size_t a = 0; a < k; ++a)
+      top = std::max(top, lg[a]);
+    for (std::size_t a = 0; a < k; ++a)
+      w[a] *= std::exp(lg[a] - top);
+  }
 }
 
 /// Default α of Eq. 4 (a squared length): the Gaussian falls to e^-2 at the mean
@@ -256,14 +343,15 @@ template <typename ConcurrencyTag>
 bool assemble_laplacian(const Local_points& cloud, const Neighborhood& nb,
                         const std::vector<Local_frame>& frames, const std::vector<double>& A,
                         const std::vector<double>& D, double alpha,
-                        Eigen::SparseMatrix<double, Eigen::RowMajor>& L, Progress& progress)
+                        Eigen::SparseMatrix<double, Eigen::RowMajor>& L, Progress& progress,
+                        const Feature_weights* fw = nullptr)
 {
   const std::size_t n = cloud.size(), k = nb.k;
   std::vector<double> weights;
   assign_on_huge_pages(weights, n * k, 0.0);
   const bool ok = for_each_index_with_progress<ConcurrencyTag>(n, [&](std::size_t i) {
     thread_local std::vector<double> w;
-    laplacian_row_weights(cloud, nb, frames, A, D, alpha, i, w);
+    laplacian_row_weights(cloud, nb, frames, A, D, alpha, i, w, fw);
     std::copy(w.begin(), w.end(), weights.begin() + i * k);
   }, progress);
   if (!ok)

@@ -75,22 +75,43 @@ bool compute_principal_frames(const Local_points& cloud, const Neighborhood& nb,
 /// μ = 1, so that λ1 >= 1/3 and Eq. 16 is always defined), decompose T_i as in
 /// Eq. 15 and return D = (λ2 + λ3) / (2 λ1), Eq. 16 scaled to [0, 1]:
 /// 0 on a plane, 1/2 on a right-angled edge, 1 at a corner where three faces meet.
-inline double structure_measure_at(const Local_points& cloud, const Neighborhood& nb,
-                                   const std::vector<Local_frame>& frames, std::size_t i,
-                                   double theta)
+template <typename NormalOf>
+double structure_measure_voted(const Neighborhood& nb, const NormalOf& normal_of, std::size_t i,
+                               double theta)
 {
-  Eigen::Matrix3d T = frames[i].normal * frames[i].normal.transpose();
+  Eigen::Matrix3d T = normal_of(i) * normal_of(i).transpose();
   const std::size_t* nbr = nb.neighbors(i);
   const double* d2 = nb.squared_distances(i);
   for (std::size_t a = 0; a < nb.k; ++a) {
     const double mu = std::exp(-(d2[a] / theta) / theta);            // Eq. 14
-    const Vec3& n = frames[nbr[a]].normal;
+    const Vec3& n = normal_of(nbr[a]);
     T.noalias() += mu * (n * n.transpose());                         // Eq. 13
   }
   Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig(T, Eigen::EigenvaluesOnly); // Eq. 15
   const Vec3 l = eig.eigenvalues().cwiseMax(0.0); // ascending: l(2) = λ1
   const double D = (l(1) + l(0)) / (2.0 * l(2));                     // Eq. 16, in [0, 1]
   return std::isfinite(D) ? std::clamp(D, 0.0, 1.0) : 0.0;
+}
+
+inline double structure_measure_at(const Local_points&, const Neighborhood& nb,
+                                   const std::vector<Local_frame>& frames, std::size_t i,
+                                   double theta)
+{
+  return structure_measure_voted(nb, [&](std::size_t j) -> const Vec3& { return frames[j].normal; }, i, theta);
+}
+
+/// The structure measure of every point voted with the given unit normals instead
+/// of the principal ones (the feature-aware normals of the denoising, which do not
+/// blend across an edge: D then reaches about 1/2 on right-angled edges).
+template <typename ConcurrencyTag>
+std::vector<double> structure_measure_with_normals(const Neighborhood& nb, const std::vector<Vec3>& normals,
+                                                   double theta)
+{
+  std::vector<double> D(normals.size(), 0.0);
+  for_each_index<ConcurrencyTag>(0, normals.size(), [&](std::size_t i) {
+    D[i] = structure_measure_voted(nb, [&](std::size_t j) -> const Vec3& { return normals[j]; }, i, theta);
+  });
+  return D;
 }
 
 template <typename ConcurrencyTag>

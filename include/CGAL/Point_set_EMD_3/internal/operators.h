@@ -69,11 +69,12 @@ bool structure_measure(const Local_geometry& g, double theta, std::vector<double
                                                           theta, D, progress);
 }
 
-/// Laplacian (Eq. 8; Eq. 17 when `D` is not empty); α <= 0 selects the default.
+/// Laplacian (Eq. 8; Eq. 17 when `D` is not empty; with the normal factor of the
+/// feature-aware operator when `normal_factor` is given); α <= 0 selects the default.
 template <typename ConcurrencyTag>
 bool laplacian(const Local_geometry& g, double alpha, const std::vector<double>& D,
                Row_matrix& L, Progress& progress, double from = 0.0, double to = 1.0,
-               std::vector<double>* area_cache = nullptr)
+               std::vector<double>* area_cache = nullptr, const Feature_weights* normal_factor = nullptr)
 {
   if (alpha <= 0)
     alpha = default_alpha(g.neighborhood_radius);
@@ -87,7 +88,7 @@ bool laplacian(const Local_geometry& g, double alpha, const std::vector<double>&
     return false;
   progress.enter_stage(0.5 * (from + to), to);
   return assemble_laplacian<ConcurrencyTag>(g.cloud, g.neighborhood, g.frames, A, D, alpha, L,
-                                            progress);
+                                            progress, normal_factor);
 }
 
 /// Signal f_i = n_i · δ_i (Eq. 2) with δ = L P (Eq. 3).

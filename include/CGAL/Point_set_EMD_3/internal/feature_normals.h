@@ -1,0 +1,309 @@
+// SPDX-License-Identifier: GPL-3.0-or-later
+//
+// Normals that do not average across sharp edges, and the noise level they are
+// judged against, for the feature-aware operator of the denoising (see
+// `Point_set_mode_decomposition`, `feature_aware_laplacian`). Measurements behind
+// each step: benchmark/README.md, "Feature-aware denoising".
+
+#ifndef CGAL_POINT_SET_EMD_3_INTERNAL_FEATURE_NORMALS_H
+#define CGAL_POINT_SET_EMD_3_INTERNAL_FEATURE_NORMALS_H
+
+#include <CGAL/Point_set_EMD_3/internal/concurrency.h>
+#include <CGAL/Point_set_EMD_3/internal/point_cloud.h>
+
+#include <CGAL/number_type_config.h>
+
+#include <Eigen/Core>
+#include <Eigen/Eigenvalues>
+
+#include <algorithm>
+#include <cmath>
+#include <vector>
+
+namespace CGAL {
+namespace Point_set_EMD_3 {
+namespace internal {
+
+/// The least-squares plane of a point and its k neighbours.
+struct Plane_fit
+{
+  Vec3 centroid = Vec3::Zero(); ///< relative to the point itself
+  Vec3 normal = Vec3::UnitZ();
+  double residual = 0;          ///< mean squared distance of the points to the plane
+};
+
+inline Plane_fit fit_plane(const Local_points& cloud, const Neighborhood& nb, std::size_t i,
+                           std::size_t m = 0)
+{
+  const std::size_t* nbr = nb.neighbors(i);
+  const std::size_t k = m > 0 ? std::min(m, nb.k) : nb.k; // the m nearest (0: all)
+  const Vec3& pi = cloud.local[i];
+  Plane_fit fit;
+  Vec3 c = Vec3::Zero();
+  for (std::size_t a = 0; a < k; ++a)
+    c += cloud.local[nbr[a]] - pi;
+  c /= double(k + 1);
+  Eigen::Matrix3d cov = c * c.transpose(); // the point itself, at 0
+  for (std::size_t a = 0; a < k; ++a) {
+    const Vec3 d = cloud.local[nbr[a]] - pi - c;
+    cov += d * d.transpose();
+  }
+  fit.centroid = c;
+  if (!(cov.trace() > 0))
+    return fit; // all neighbours coincide with the point
+  Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig(cov);
+  fit.normal = eig.eigenvectors().col(0);
+  fit.residual = std::max(0.0, eig.eigenvalues()(0)) / double(k + 1);
+  return fit;
+}
+
+/// The noise level σ̂ of a point set: the median over the points of the RMS
+/// distance of each point and its 5 nearest neighbours to their plane, corrected
+/// for the degrees of freedom of the fit. So few neighbours lie on one side of a
+/// sheet as thin as 3 h, where the k-neighbourhoods take in both (σ̂ = 0.43 h
+/// instead of 1.0 h on the thin plate at σ = 0.5 h; benchmark/README.md).
+template <typename ConcurrencyTag>
+double plane_fit_noise(const Local_points& cloud, const Neighborhood& nb)
+{
+  const std::size_t m = std::min<std::size_t>(5, nb.k);
+  std::vector<double> r(cloud.size());
+  for_each_index<ConcurrencyTag>(0, cloud.size(), [&](std::size_t i) { r[i] = fit_plane(cloud, nb, i, m).residual; });
+  if (r.empty() || m < 3)
+    return 0;
+  std::nth_element(r.begin(), r.begin() + std::ptrdiff_t(r.size() / 2), r.end());
+  // The mean residual is σ² ν / (m + 1) with ν = m - 2 degrees of freedom, and
+  // the median of a χ²_ν is about ν (1 - 2 / (9 ν))³ (Wilson-Hilferty).
+  const double nu = double(m) - 2.0;
+  const double median_ratio = std::pow(1.0 - 2.0 / (9.0 * nu), 3.0);
+  return std::sqrt(r[r.size() / 2] * (double(m) + 1.0) / (nu * median_ratio));
+}
+
+/// Shifted neighbourhoods: point i takes the normal of the plane of N(j) ∪ {j},
+/// over j ∈ {i} ∪ N(i), that minimises the plane's residual plus the squared
+/// distance of p_i to it. A neighbourhood that straddles an edge fits badly, so a
+/// point near an edge takes the plane of a neighbourhood on its own side. Each
+/// normal is oriented like `oriented[i]`.
+template <typename ConcurrencyTag>
+std::vector<Vec3> shifted_neighborhood_normals(const Local_points& cloud, const Neighborhood& nb,
+                                               const std::vector<Vec3>& oriented)
+{
+  const std::size_t n = cloud.size(), k = nb.k;
+  std::vector<Plane_fit> fits(n);
+  for_each_index<ConcurrencyTag>(0, n, [&](std::size_t i) { fits[i] = fit_plane(cloud, nb, i); });
+  std::vector<Vec3> normals(n);
+  for_each_index<ConcurrencyTag>(0, n, [&](std::size_t i) {
+    const Vec3& pi = cloud.local[i];
+    const auto cost = [&](std::size_t j) {
+      const double d = fits[j].normal.dot(pi - cloud.local[j] - fits[j].centroid);
+      return fits[j].residual + d * d;
+    };
+    std::size_t best = i;
+    double best_cost = cost(i);
+    for (std::size_t a = 0; a < k; ++a) {
+      const std::size_t j = nb.neighbors(i)[a];
+      const double c = cost(j);
+      if (c < best_cost) {
+        best_cost = c;
+        best = j;
+      }
+    }
+    const Vec3& m = fits[best].normal;
+    normals[i] = m.dot(oriented[i]) < 0 ? Vec3(-m) : m;
+  });
+  return normals;
+}
+
+/// `iterations` passes of normal filtering over the neighbourhoods:
+/// n_i <- normalise(Σ_j w_ij n_j), j over i and its neighbours, with
+/// w_ij = exp(-((1 - n_i·n_j) / (1 - cos `angle`))² / 2) exp(-(n_j·(p_i - p_j))² / (2 s²)),
+/// s = `offset_scale`: a neighbour counts if its normal is close to n_i and its
+/// tangent plane passes near p_i, so the other side of an edge does not.
+template <typename ConcurrencyTag>
+void filter_normals(const Local_points& cloud, const Neighborhood& nb, std::vector<Vec3>& normals,
+                    double angle, double offset_scale, std::size_t iterations)
+{
+  const std::size_t n = normals.size(), k = nb.k;
+  const double s = 1.0 - std::cos(angle);
+  const double inv = 1.0 / (2.0 * s * s);
+  const double inv_o = 1.0 / (2.0 * offset_scale * offset_scale);
+  std::vector<Vec3> next(n);
+  for (std::size_t it = 0; it < iterations; ++it) {
+    for_each_index<ConcurrencyTag>(0, n, [&](std::size_t i) {
+      Vec3 sum = normals[i];
+      for (std::size_t a = 0; a < k; ++a) {
+        const std::size_t j = nb.neighbors(i)[a];
+        const Vec3& m = normals[j];
+        const double e = 1.0 - normals[i].dot(m);
+        const double o = m.dot(cloud.local[i] - cloud.local[j]);
+        sum += std::exp(-e * e * inv - o * o * inv_o) * m;
+      }
+      const double len = sum.norm();
+      next[i] = len > 0 ? Vec3(sum / len) : normals[i];
+    });
+    normals.swap(next);
+  }
+}
+
+/// One round of face votes. The neighbours of point i whose normals lie farther
+/// than `angle` from n_i are grouped greedily into faces (normals within `angle` of
+/// the group's first one, unoriented). Each neighbour votes for its face with
+/// exp(-o² / (2 s²)), o the offset of p_i from the neighbour's tangent plane and
+/// s = `offset_scale`, plus 0.02; the point's own face gets the votes of the
+/// neighbours that share its normal. The point takes the mean normal of the face
+/// with the most votes: it joins the face whose planes pass through it. Filtering
+/// alone cannot do this, because it ignores the normals of the other face.
+template <typename ConcurrencyTag>
+void face_vote_normals(const Local_points& cloud, const Neighborhood& nb, std::vector<Vec3>& normals,
+                       double angle, double offset_scale)
+{
+  const std::size_t n = normals.size(), k = nb.k;
+  const double c = std::cos(angle);
+  const double inv = 1.0 / (2.0 * offset_scale * offset_scale);
+  std::vector<Vec3> next = normals;
+  for_each_index<ConcurrencyTag>(0, n, [&](std::size_t i) {
+    const Vec3& ni = normals[i];
+    const Vec3& pi = cloud.local[i];
+    // The floor lets the majority win where no plane passes near p_i (a point far
+    // off the surface), instead of the point keeping whatever normal it had.
+    const auto vote = [&](std::size_t j) {
+      const double o = normals[j].dot(pi - cloud.local[j]);
+      return std::exp(-o * o * inv) + 0.02;
+    };
+    double own = 0;
+    thread_local std::vector<std::size_t> other;
+    thread_local std::vector<char> taken;
+    other.clear();
+    for (std::size_t a = 0; a < k; ++a) {
+      const std::size_t j = nb.neighbors(i)[a];
+      if (std::abs(ni.dot(normals[j])) > c)
+        own += vote(j);
+      else
+        other.push_back(j);
+    }
+    taken.assign(other.size(), 0);
+    double best = own;
+    for (std::size_t a = 0; a < other.size(); ++a) {
+      if (taken[a])
+        continue;
+      const Vec3& seed = normals[other[a]];
+      double support = 0;
+      Vec3 sum = Vec3::Zero();
+      for (std::size_t b = a; b < other.size(); ++b) {
+        const Vec3& m = normals[other[b]];
+        if (taken[b] || std::abs(seed.dot(m)) <= c)
+          continue;
+        taken[b] = 1;
+        const double w = vote(other[b]);
+        support += w;
+        sum += (seed.dot(m) < 0 ? -w : w) * m;
+      }
+      if (support > best && sum.norm() > 0) {
+        best = support;
+        const Vec3 m = sum.normalized();
+        next[i] = m.dot(ni) < 0 ? Vec3(-m) : m;
+      }
+    }
+  });
+  normals.swap(next);
+}
+
+/// The normals of the feature-aware operator, over the neighbourhoods `nb` (larger
+/// than the decomposition's: see `feature_neighborhood_size()`), starting from the
+/// oriented normals `oriented` and judged against the noise level `noise`:
+/// shifted neighbourhoods, five passes of filtering, then five rounds of face votes
+/// each followed by one pass of filtering. Oriented like `oriented`.
+template <typename ConcurrencyTag>
+std::vector<Vec3> feature_aware_normals(const Local_points& cloud, const Neighborhood& nb,
+                                        const std::vector<Vec3>& oriented, double noise)
+{
+  const double angle = 30.0 * CGAL_PI / 180.0;
+  const double s = noise > 0 ? noise : 1.0; // a noise-free cloud: any positive scale
+  std::vector<Vec3> normals = shifted_neighborhood_normals<ConcurrencyTag>(cloud, nb, oriented);
+  filter_normals<ConcurrencyTag>(cloud, nb, normals, angle, 1.5 * s, 5);
+  for (int round = 0; round < 5; ++round) {
+    face_vote_normals<ConcurrencyTag>(cloud, nb, normals, angle, s);
+    filter_normals<ConcurrencyTag>(cloud, nb, normals, angle, 1.5 * s, 1);
+  }
+  return normals;
+}
+
+/// The noise level of the points about their own sheet, for the offset gate: the
+/// RMS offset, along n_i, of the neighbours of like normal (n_i·n_j > 0.9) from
+/// the level of the point's sheet (the mode of those offsets, by mean shift from
+/// the point's own, bandwidth 1.5 σ), trimmed at 3 σ and corrected for the trim;
+/// iterated from `sigma0` to a fixed point, over the neighbourhoods `nb` (those of
+/// the feature-aware normals). The trim keeps the far side of a thin sheet out;
+/// starting from the 5-neighbour estimate, which lies low under heavy noise (a blob
+/// of 6 points fits a plane too well), the iteration widens the window. Measured on
+/// a noisy plane (test_decomposition): 0.97 σ at σ = 0.25 h, 0.92 σ at 1 h, 0.65 σ
+/// at 3 h, where neighbours chosen by distance in 3-D are biased towards the
+/// point's own offset (the 15 nearest gave 0.44 σ there).
+template <typename ConcurrencyTag>
+double sheet_noise(const Local_points& cloud, const Neighborhood& nb, const std::vector<Vec3>& normals,
+                   double sigma0)
+{
+  const std::size_t n = cloud.size(), k = nb.k;
+  if (!(sigma0 > 0) || n == 0)
+    return sigma0;
+  // the standard deviation of a unit Gaussian trimmed at ±3
+  const double trimmed = std::sqrt(1.0 - 6.0 * std::exp(-4.5) / std::sqrt(2.0 * CGAL_PI) / 0.99730020393674);
+  double sigma = sigma0;
+  std::vector<double> sum(n), count(n);
+  for (int it = 0; it < 20; ++it) {
+    const double bw2 = 2.0 * std::pow(1.5 * sigma, 2), window = 3.0 * sigma;
+    for_each_index<ConcurrencyTag>(0, n, [&](std::size_t i) {
+      thread_local std::vector<double> off;
+      off.clear();
+      for (std::size_t a = 0; a < k; ++a) {
+        const std::size_t j = nb.neighbors(i)[a];
+        if (normals[i].dot(normals[j]) > 0.9)
+          off.push_back(normals[i].dot(cloud.local[j] - cloud.local[i]));
+      }
+      double level = 0;
+      for (int m = 0; m < 5; ++m) {
+        double sw = std::exp(-level * level / bw2), so = 0;
+        for (double o : off) {
+          const double w = std::exp(-(o - level) * (o - level) / bw2);
+          sw += w;
+          so += w * o;
+        }
+        level = so / sw;
+      }
+      double s2 = 0, c = 0;
+      for (double o : off)
+        if (std::abs(o - level) < window) {
+          s2 += (o - level) * (o - level);
+          c += 1;
+        }
+      sum[i] = s2;
+      count[i] = c;
+    });
+    double s2 = 0, c = 0;
+    for (std::size_t i = 0; i < n; ++i) {
+      s2 += sum[i];
+      c += count[i];
+    }
+    if (!(c > 0))
+      break;
+    const double next = std::sqrt(s2 / c) / trimmed;
+    const bool done = std::abs(next - sigma) <= 0.01 * sigma;
+    sigma = next;
+    if (done)
+      break;
+  }
+  return sigma;
+}
+
+/// Size of the neighbourhoods of `feature_aware_normals()`: 60 points, or k if
+/// larger, and fewer than the points. The votes need many neighbours of each face
+/// near an edge; the decomposition's k (15-30) is too few (benchmark/README.md).
+inline std::size_t feature_neighborhood_size(std::size_t k, std::size_t n)
+{
+  return std::min(std::max<std::size_t>(k, 60), n - 1);
+}
+
+} // namespace internal
+} // namespace Point_set_EMD_3
+} // namespace CGAL
+
+#endif // CGAL_POINT_SET_EMD_3_INTERNAL_FEATURE_NORMALS_H

@@ -1,0 +1,110 @@
+// SPDX-License-Identifier: GPL-3.0-or-later
+//
+// The last step of the feature-aware reconstruction: reconstructed points are made
+// consistent with the faces that meet at a sharp edge. Near a convex edge the solid
+// lies below both faces, near a concave one below either; a point left on the
+// wrong side of a neighbouring face (beyond the edge, or nearer to the other face
+// than to its own) is projected onto that face's plane.
+
+#ifndef CGAL_POINT_SET_EMD_3_INTERNAL_FEATURE_SNAPPING_H
+#define CGAL_POINT_SET_EMD_3_INTERNAL_FEATURE_SNAPPING_H
+
+#include <CGAL/Point_set_EMD_3/internal/concurrency.h>
+#include <CGAL/Point_set_EMD_3/internal/point_cloud.h>
+
+#include <Eigen/Core>
+
+#include <cmath>
+#include <vector>
+
+namespace CGAL {
+namespace Point_set_EMD_3 {
+namespace internal {
+
+/// Face consistency of the points `points` (with their oriented normals) over the
+/// neighbourhoods `nb`. The neighbours whose normals differ from point i's by more
+/// than `angle` are grouped greedily into other faces (normals within `angle` of
+/// the group's first; nearly opposite normals, the other side of a thin sheet,
+/// are left out). A group of at least `min_group` points defines a plane: its mean
+/// normal m, at the mean offset of its points. The edge is convex if the group lies
+/// below i's tangent plane on average. With v the signed distance of p_i to the
+/// group's plane and v_own the mean offset of p_i from its own face's points along
+/// n_i, p_i is moved by -v m when
+/// - convex: v > 0 (outside the other face), or v_own < 0 and v > v_own (inside
+///   both, nearer to the other face);
+/// - concave: v < 0, or v_own > 0 and v < v_own;
+/// and |v| <= `max_move` (a move longer than that is not a correction of noise).
+template <typename ConcurrencyTag>
+std::vector<Vec3> snap_to_neighbor_faces(const std::vector<Vec3>& points, const std::vector<Vec3>& normals,
+                                         const Neighborhood& nb, double angle, std::size_t min_group,
+                                         double max_move)
+{
+  const std::size_t n = points.size(), k = nb.k;
+  const double c = std::cos(angle);
+  std::vector<Vec3> out = points;
+  for_each_index<ConcurrencyTag>(0, n, [&](std::size_t i) {
+    const Vec3& ni = normals[i];
+    const Vec3& pi = points[i];
+    struct Group
+    {
+      Vec3 first, normal_sum;
+      std::vector<std::size_t> members;
+    };
+    thread_local std::vector<Group> groups;
+    groups.clear();
+    double v_own = 0;
+    std::size_t own = 0;
+    for (std::size_t a = 0; a < k; ++a) {
+      const std::size_t j = nb.neighbors(i)[a];
+      const double d = ni.dot(normals[j]);
+      if (d > c) {
+        v_own += ni.dot(pi - points[j]);
+        ++own;
+        continue;
+      }
+      if (d < -0.5)
+        continue;
+      Group* g = nullptr;
+      for (Group& h : groups)
+        if (h.first.dot(normals[j]) > c) {
+          g = &h;
+          break;
+        }
+      if (!g) {
+        groups.push_back(Group{normals[j], Vec3::Zero(), {}});
+        g = &groups.back();
+      }
+      g->members.push_back(j);
+      g->normal_sum += normals[j];
+    }
+    if (own > 0)
+      v_own /= double(own);
+    Vec3 p = pi;
+    for (const Group& g : groups) {
+      if (g.members.size() < min_group)
+        continue;
+      const Vec3 m = g.normal_sum.normalized();
+      double v = 0, below = 0;
+      for (std::size_t j : g.members) {
+        v += m.dot(p - points[j]);
+        below += ni.dot(points[j] - pi);
+      }
+      v /= double(g.members.size());
+      if (!(std::abs(v) <= max_move))
+        continue;
+      const bool convex = below < 0;
+      const bool wrong_side = convex ? v > 0 : v < 0;
+      const bool nearer = own >= min_group && (convex ? (v_own < 0 && v > v_own) : (v_own > 0 && v < v_own));
+      if (wrong_side || nearer)
+        p -= v * m;
+    }
+    out[i] = p;
+  });
+  return out;
+}
+
+} // namespace internal
+} // namespace Point_set_EMD_3
+} // namespace CGAL
+
+#endif // CGAL_POINT_SET_EMD_3_INTERNAL_FEATURE_SNAPPING_H
