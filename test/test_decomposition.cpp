@@ -142,6 +142,45 @@ static void test_cancel_and_bad_input()
     thrown = true;
   }
   check(thrown && before == c.points, "k = 1: Invalid_input, points unchanged");
+  for (double bad : {-1.0, 0.0, std::nan("")}) {
+    thrown = false;
+    try {
+      CGAL::emd_smooth_point_set<CGAL::Sequential_tag>(c.indices, k,
+        EMD::parameters::noise_level(bad, CGAL::parameters::point_map(c.point_map())));
+    } catch (const EMD::Invalid_input& e) {
+      thrown = true;
+      std::cout << "    (" << e.what() << ")" << std::endl;
+    }
+    check(thrown && before == c.points, "noise_level <= 0 or NaN: Invalid_input, points unchanged", bad);
+  }
+}
+
+// The noise level of the feature-aware operator against the σ of the noise added to
+// a plane: within 10 % up to σ = h; at σ = 3 h, where neighbours chosen by their
+// distance in 3-D share the point's offset and every local estimate lies low, at
+// least 0.6 σ (documented at internal::sheet_noise()). And the user's value, when
+// given, is the one used.
+static void test_noise_level()
+{
+  std::cout << "Noise level of the feature-aware operator against the added noise" << std::endl;
+  const double spacing = 0.02;
+  for (double sigma_in_h : {0.25, 1.0, 3.0}) {
+    std::vector<Point_with_normal> pwn = sample_plane_grid(90, 90, spacing, 1.0, 5);
+    add_gaussian_noise(pwn, sigma_in_h * spacing, 9);
+    Indexed_cloud c(pwn);
+    EMD::Point_set_mode_decomposition<CGAL::Sequential_tag> d;
+    d.compute(c.indices, k, EMD::parameters::feature_aware_laplacian(true, CGAL::parameters::point_map(c.point_map())));
+    const double ratio = d.noise_level() / (sigma_in_h * spacing);
+    const bool ok = sigma_in_h <= 1.0 ? std::abs(ratio - 1.0) < 0.1 : ratio >= 0.6 && ratio < 1.1;
+    check(ok, "  sigma = " + std::to_string(sigma_in_h) + " h: estimate / sigma", ratio);
+  }
+  std::vector<Point_with_normal> pwn = sample_plane_grid(40, 40, spacing, 1.0, 5);
+  add_gaussian_noise(pwn, 0.01, 9);
+  Indexed_cloud c(pwn);
+  EMD::Point_set_mode_decomposition<CGAL::Sequential_tag> d;
+  d.compute(c.indices, k, EMD::parameters::noise_level(0.0123,
+    EMD::parameters::feature_aware_laplacian(true, CGAL::parameters::point_map(c.point_map()))));
+  check(d.noise_level() == 0.0123, "  the user's noise_level is the one used");
 }
 
 int main()
@@ -149,5 +188,6 @@ int main()
   test_exactness_and_reconstruction();
   test_enhancement_energy();
   test_cancel_and_bad_input();
+  test_noise_level();
   return finish("test_decomposition");
 }

@@ -4,13 +4,21 @@
 // with the same k, measured against the exact surfaces: RMS point-to-surface
 // distance overall and within 2 h of the sharp edges, on a noisy cube and a noisy
 // capped cylinder (σ = 0.5 h and 1.0 h) and a noisy sphere; and Algorithm 2
-// against Algorithm 1 near the edges.
+// against Algorithm 1 near the edges. Then the targets of the denoising-quality
+// benchmark (benchmark/denoising_quality.cpp) on two of its cheaper shapes, sampled
+// at random by area: a prism with 60° and 150° edges and a plate 3 h thick, medians
+// over three noise seeds, against jet and bilateral smoothing at the same k.
 
+#include "EMD_test_cad_shapes.h"
 #include "EMD_test_util.h"
 
+#include <CGAL/bilateral_smooth_point_set.h>
 #include <CGAL/emd_smooth_point_set.h>
+#include <CGAL/jet_estimate_normals.h>
 #include <CGAL/jet_smooth_point_set.h>
+#include <CGAL/mst_orient_normals.h>
 
+#include <algorithm>
 #include <functional>
 
 using namespace EMD_test;
@@ -63,6 +71,126 @@ static void compare(const Shape& shape, double sigma_in_h, bool has_features)
         r2.band / r1.band);
 }
 
+// ---- The benchmark's shapes -------------------------------------------------
+
+struct Cad_rms
+{
+  double all, band; // RMS distance to the surface / h: all points, within 2 h of an edge
+};
+
+static Cad_rms cad_rms(const cad::Shape& shape, const std::vector<Point>& p, double h)
+{
+  double s_all = 0, s_band = 0;
+  std::size_t n_band = 0;
+  for (const Point& q : p) {
+    const cad::V3 v(q.x(), q.y(), q.z());
+    const double d2 = std::pow(shape.distance(v), 2);
+    s_all += d2;
+    if (shape.feature_distance(v) < 2.0 * h) {
+      s_band += d2;
+      ++n_band;
+    }
+  }
+  return {std::sqrt(s_all / double(p.size())) / h,
+          n_band ? std::sqrt(s_band / double(n_band)) / h : std::nan("")};
+}
+
+static std::vector<Point> bilateral(const std::vector<Point>& p, unsigned int kk)
+{
+  // three passes, sharpness 25°, jet normals oriented by a spanning tree
+  std::vector<Point_with_normal> pn;
+  for (const Point& q : p)
+    pn.emplace_back(q, Vector(0, 0, 0));
+  const auto pm = CGAL::First_of_pair_property_map<Point_with_normal>();
+  const auto nm = CGAL::Second_of_pair_property_map<Point_with_normal>();
+  CGAL::jet_estimate_normals<Tag>(pn, kk, CGAL::parameters::point_map(pm).normal_map(nm));
+  CGAL::mst_orient_normals(pn, kk, CGAL::parameters::point_map(pm).normal_map(nm));
+  for (int pass = 0; pass < 3; ++pass)
+    CGAL::bilateral_smooth_point_set<Tag>(pn, kk, CGAL::parameters::point_map(pm).normal_map(nm).sharpness_angle(25));
+  return points_of(pn);
+}
+
+struct Cad_run
+{
+  Cad_rms noisy, jet, bil, emd, alg1;
+  double best_all() const { return std::min(jet.all, bil.all); }
+  double best_band() const { return std::min(jet.band, bil.band); }
+};
+
+static double median3(double a, double b, double c) { return std::max(std::min(a, b), std::min(std::max(a, b), c)); }
+
+/// Medians over three noise seeds of every method's errors.
+static Cad_run cad_run(const cad::Shape& shape, std::size_t n, double sigma, unsigned int kk, bool alg1)
+{
+  const double h = shape.spacing(n);
+  std::vector<Cad_run> runs;
+  for (std::uint64_t seed = 1; seed <= 3; ++seed) {
+    std::vector<cad::V3> v, nv;
+    shape.sample(n, 1000 + seed, v, nv);
+    Random rng(7919 * seed + 17);
+    std::vector<Point> noisy;
+    for (const cad::V3& q : v)
+      noisy.emplace_back(q.x() + rng.gaussian(sigma * h), q.y() + rng.gaussian(sigma * h),
+                         q.z() + rng.gaussian(sigma * h));
+    std::vector<Point> jet = noisy, emd = noisy, a1 = noisy;
+    CGAL::jet_smooth_point_set<Tag>(jet, kk);
+    CGAL::emd_smooth_point_set<Tag>(emd, kk);
+    Cad_run r{cad_rms(shape, noisy, h), cad_rms(shape, jet, h), cad_rms(shape, bilateral(noisy, kk), h),
+              cad_rms(shape, emd, h), {std::nan(""), std::nan("")}};
+    if (alg1) {
+      CGAL::emd_smooth_point_set<Tag>(a1, kk,
+        EMD::parameters::decomposition_algorithm(EMD::Decomposition_algorithm::MESH_FREE_EMD));
+      r.alg1 = cad_rms(shape, a1, h);
+    }
+    runs.push_back(r);
+  }
+  const auto med = [&](Cad_rms Cad_run::*m) {
+    return Cad_rms{median3((runs[0].*m).all, (runs[1].*m).all, (runs[2].*m).all),
+                   median3((runs[0].*m).band, (runs[1].*m).band, (runs[2].*m).band)};
+  };
+  Cad_run out{med(&Cad_run::noisy), med(&Cad_run::jet), med(&Cad_run::bil), med(&Cad_run::emd), med(&Cad_run::alg1)};
+  std::cout << "  " << shape.name << ", " << n << " points, sigma = " << sigma << " h, k = " << kk
+            << " (median RMS / h, all | band): noisy " << out.noisy.all << " | " << out.noisy.band << "; jet "
+            << out.jet.all << " | " << out.jet.band << "; bilateral " << out.bil.all << " | " << out.bil.band
+            << "; emd " << out.emd.all << " | " << out.emd.band;
+  if (alg1)
+    std::cout << "; Alg. 1 " << out.alg1.all << " | " << out.alg1.band;
+  std::cout << std::endl;
+  return out;
+}
+
+/// The benchmark's targets at σ = 0.5 h and 1 h, k = 15 and 30, on the prism
+/// (60° and 150° edges), and on the thin plate at σ = 0.5 h.
+static void benchmark_targets()
+{
+  std::cout << "emd_smooth_point_set (defaults) on the benchmark's prism and thin plate" << std::endl;
+  const std::size_t n = 8000;
+  const cad::Shape prism = cad::prism();
+  for (double sigma : {0.5, 1.0}) {
+    double band15 = 0;
+    for (unsigned int kk : {15u, 30u}) {
+      const bool alg1 = kk == 15 && sigma == 0.5;
+      const Cad_run r = cad_run(prism, n, sigma, kk, alg1);
+      check(r.emd.band <= 0.8 * r.best_band(), "  edge band <= 0.8 x the best peer's (emd / best)",
+            r.emd.band / r.best_band());
+      check(r.emd.all <= r.best_all(), "  overall <= the best peer's (emd / best)", r.emd.all / r.best_all());
+      if (alg1)
+        check(r.emd.band <= 0.8 * r.alg1.band, "  Algorithm 2's edge band <= 0.8 x Algorithm 1's (Alg. 2 / Alg. 1)",
+              r.emd.band / r.alg1.band);
+      if (kk == 15)
+        band15 = r.emd.band;
+      else
+        check(r.emd.band <= 1.1 * band15, "  edge band at k = 30 within 10 % of k = 15 (k30 / k15)",
+              r.emd.band / band15);
+    }
+  }
+  const Cad_run plate = cad_run(cad::thin_plate_for(n, 3.0), n, 0.5, 15, false);
+  check(plate.emd.all < plate.noisy.all, "  thin plate closer than the noisy input (emd / noisy)",
+        plate.emd.all / plate.noisy.all);
+  check(plate.emd.all <= plate.best_all(), "  thin plate no worse than the best peer (emd / best)",
+        plate.emd.all / plate.best_all());
+}
+
 int main()
 {
   std::cout << "emd_smooth_point_set (defaults) against CGAL::jet_smooth_point_set, k = 15"
@@ -82,5 +210,6 @@ int main()
     compare(cylinder, sigma, true);
     compare(sphere, sigma, false);
   }
+  benchmark_targets();
   return finish("test_denoising");
 }

@@ -288,7 +288,8 @@ static void test_solvers_with_coordinates()
   check(iterative.uses_block_jacobi() && !iterative.uses_jacobi() && iterative.coarse_size() == 0,
         "  tau = 0.1 s: block Jacobi, no coarse space (block_jacobi_threshold)");
 
-  // emd_smooth_point_set's tau = 0.5 s: the shift is large, Jacobi is chosen.
+  // tau = 0.5 s (emd_smooth_point_set without the feature-aware operator): the
+  // shift is large, Jacobi is chosen.
   const double tau_smooth = 0.5 * mean_diag;
   EI::Reconstruction_solver jacobi(L, tau_smooth, EI::Reconstruction_mode::Iterative,
                                    EI::Reconstruction_solver_options(), &xyz);
