@@ -180,6 +180,7 @@ public:
       const std::size_t kf = internal::feature_neighborhood_size(k, geometry->size());
       if (!internal::compute_neighborhood<ConcurrencyTag>(geometry->cloud, unsigned(kf), *feature_neighborhood, progress))
         return false;
+      std::vector<double>().swap(feature_neighborhood->squared_distance); // only the indices are used
       if (!user_normals)
         normals = internal::feature_aware_normals<ConcurrencyTag>(geometry->cloud, *feature_neighborhood, normals, noise);
     }

@@ -210,8 +210,9 @@ void face_vote_normals(const Local_points& cloud, const Neighborhood& nb, std::v
 /// The normals of the feature-aware operator, over the neighbourhoods `nb` (larger
 /// than the decomposition's: see `feature_neighborhood_size()`), starting from the
 /// oriented normals `oriented` and judged against the noise level `noise`:
-/// shifted neighbourhoods, five passes of filtering, then five rounds of face votes
-/// each followed by one pass of filtering. Oriented like `oriented`.
+/// shifted neighbourhoods, three passes of filtering, then three rounds of face
+/// votes each followed by one pass of filtering. Oriented like `oriented`. (Five and
+/// five: edge errors 1-4 % lower, 100k points 21 % slower; benchmark/README.md.)
 template <typename ConcurrencyTag>
 std::vector<Vec3> feature_aware_normals(const Local_points& cloud, const Neighborhood& nb,
                                         const std::vector<Vec3>& oriented, double noise)
@@ -219,8 +220,8 @@ std::vector<Vec3> feature_aware_normals(const Local_points& cloud, const Neighbo
   const double angle = 30.0 * CGAL_PI / 180.0;
   const double s = noise > 0 ? noise : 1.0; // a noise-free cloud: any positive scale
   std::vector<Vec3> normals = shifted_neighborhood_normals<ConcurrencyTag>(cloud, nb, oriented);
-  filter_normals<ConcurrencyTag>(cloud, nb, normals, angle, 1.5 * s, 5);
-  for (int round = 0; round < 5; ++round) {
+  filter_normals<ConcurrencyTag>(cloud, nb, normals, angle, 1.5 * s, 3);
+  for (int round = 0; round < 3; ++round) {
     face_vote_normals<ConcurrencyTag>(cloud, nb, normals, angle, s);
     filter_normals<ConcurrencyTag>(cloud, nb, normals, angle, 1.5 * s, 1);
   }
@@ -248,10 +249,13 @@ double sheet_noise(const Local_points& cloud, const Neighborhood& nb, const std:
   // the standard deviation of a unit Gaussian trimmed at ±3
   const double trimmed = std::sqrt(1.0 - 6.0 * std::exp(-4.5) / std::sqrt(2.0 * CGAL_PI) / 0.99730020393674);
   double sigma = sigma0;
-  std::vector<double> sum(n), count(n);
+  // a global estimate: every point up to 10000, then a regular subset of them
+  const std::size_t stride = std::max<std::size_t>(1, n / 10000), m = (n + stride - 1) / stride;
+  std::vector<double> sum(m), count(m);
   for (int it = 0; it < 20; ++it) {
     const double bw2 = 2.0 * std::pow(1.5 * sigma, 2), window = 3.0 * sigma;
-    for_each_index<ConcurrencyTag>(0, n, [&](std::size_t i) {
+    for_each_index<ConcurrencyTag>(0, m, [&](std::size_t s_i) {
+      const std::size_t i = s_i * stride;
       thread_local std::vector<double> off;
       off.clear();
       for (std::size_t a = 0; a < k; ++a) {
@@ -275,11 +279,11 @@ double sheet_noise(const Local_points& cloud, const Neighborhood& nb, const std:
           s2 += (o - level) * (o - level);
           c += 1;
         }
-      sum[i] = s2;
-      count[i] = c;
+      sum[s_i] = s2;
+      count[s_i] = c;
     });
     double s2 = 0, c = 0;
-    for (std::size_t i = 0; i < n; ++i) {
+    for (std::size_t i = 0; i < m; ++i) {
       s2 += sum[i];
       c += count[i];
     }
