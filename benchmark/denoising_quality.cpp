@@ -483,7 +483,7 @@ static void run_cad(const Options& o, Cad_results& results)
               return ok ? out : std::vector<Point>();
             });
           measure("EMD", [&] { return run_emd(noisy, k, false, o.run); });
-          if (o.alg1)
+          if (o.alg1 && sigma <= 1.0) // its target is at σ ≤ 1 h
             measure("EMD Alg.1", [&] { return run_emd(noisy, k, true, o.run); });
           std::fprintf(stderr, "%-10s %4.2f %zu %2u", name.c_str(), sigma, seed, k);
           for (const char* m : {"jet", "bilateral", "RIMLS", "EMD", "EMD Alg.1"})
