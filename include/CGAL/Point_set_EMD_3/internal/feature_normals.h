@@ -210,9 +210,11 @@ void face_vote_normals(const Local_points& cloud, const Neighborhood& nb, std::v
 /// The normals of the feature-aware operator, over the neighbourhoods `nb` (larger
 /// than the decomposition's: see `feature_neighborhood_size()`), starting from the
 /// oriented normals `oriented` and judged against the noise level `noise`:
-/// shifted neighbourhoods, three passes of filtering, then three rounds of face
-/// votes each followed by one pass of filtering. Oriented like `oriented`. (Five and
-/// five: edge errors 1-4 % lower, 100k points 21 % slower; benchmark/README.md.)
+/// shifted neighbourhoods, three passes of filtering, then five rounds of face votes
+/// each followed by one pass of filtering. Oriented like `oriented`. (Five passes
+/// first: 100k points at 9.8-10.6x jet smoothing instead of 9.7x; three rounds: the
+/// capped cylinder of test_denoising at σ = 1 h lost to Algorithm 1 near its edges,
+/// 0.439 h against 0.432 h; benchmark/README.md.)
 template <typename ConcurrencyTag>
 std::vector<Vec3> feature_aware_normals(const Local_points& cloud, const Neighborhood& nb,
                                         const std::vector<Vec3>& oriented, double noise)
@@ -221,7 +223,7 @@ std::vector<Vec3> feature_aware_normals(const Local_points& cloud, const Neighbo
   const double s = noise > 0 ? noise : 1.0; // a noise-free cloud: any positive scale
   std::vector<Vec3> normals = shifted_neighborhood_normals<ConcurrencyTag>(cloud, nb, oriented);
   filter_normals<ConcurrencyTag>(cloud, nb, normals, angle, 1.5 * s, 3);
-  for (int round = 0; round < 3; ++round) {
+  for (int round = 0; round < 5; ++round) {
     face_vote_normals<ConcurrencyTag>(cloud, nb, normals, angle, s);
     filter_normals<ConcurrencyTag>(cloud, nb, normals, angle, 1.5 * s, 1);
   }
