@@ -9,6 +9,7 @@
 #define CGAL_POINT_SET_EMD_3_INTERNAL_FEATURE_NORMALS_H
 
 #include <CGAL/Point_set_EMD_3/internal/concurrency.h>
+#include <CGAL/Point_set_EMD_3/internal/local_geometry.h>
 #include <CGAL/Point_set_EMD_3/internal/point_cloud.h>
 
 #include <CGAL/number_type_config.h>
@@ -35,26 +36,37 @@ struct Plane_fit
 inline Plane_fit fit_plane(const Local_points& cloud, const Neighborhood& nb, std::size_t i,
                            std::size_t m = 0)
 {
-  const std::size_t* nbr = nb.neighbors(i);
   const std::size_t k = m > 0 ? std::min(m, nb.k) : nb.k; // the m nearest (0: all)
-  const Vec3& pi = cloud.local[i];
   Plane_fit fit;
-  Vec3 c = Vec3::Zero();
-  for (std::size_t a = 0; a < k; ++a)
-    c += cloud.local[nbr[a]] - pi;
-  c /= double(k + 1);
-  Eigen::Matrix3d cov = c * c.transpose(); // the point itself, at 0
-  for (std::size_t a = 0; a < k; ++a) {
-    const Vec3 d = cloud.local[nbr[a]] - pi - c;
-    cov += d * d.transpose();
-  }
-  fit.centroid = c;
+  const Eigen::Matrix3d cov = neighborhood_covariance(cloud, nb, i, k, fit.centroid);
   if (!(cov.trace() > 0))
     return fit; // all neighbours coincide with the point
   Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig(cov);
   fit.normal = eig.eigenvectors().col(0);
   fit.residual = std::max(0.0, eig.eigenvalues()(0)) / double(k + 1);
   return fit;
+}
+
+/// The level of a point's own sheet among the offsets `off` of its neighbours
+/// (the point itself at 0): the mode found by five steps of mean shift from 0 with
+/// a Gaussian kernel of the given bandwidth. Shared by `sheet_noise()` and the
+/// offset gate of the Laplacian.
+inline double sheet_level(const std::vector<double>& off, double bandwidth)
+{
+  const double inv = 1.0 / (2.0 * bandwidth * bandwidth);
+  double level = 0;
+  for (int it = 0; it < 5; ++it) {
+    double sw = std::exp(-level * level * inv), so = 0; // the point itself, at 0
+    for (double o : off) {
+      const double w = std::exp(-(o - level) * (o - level) * inv);
+      sw += w;
+      so += w * o;
+    }
+    if (!(sw > 0))
+      break;
+    level = so / sw;
+  }
+  return level;
 }
 
 /// The noise level σ̂ of a point set: the median over the points of the RMS
@@ -255,7 +267,7 @@ double sheet_noise(const Local_points& cloud, const Neighborhood& nb, const std:
   const std::size_t stride = std::max<std::size_t>(1, n / 10000), m = (n + stride - 1) / stride;
   std::vector<double> sum(m), count(m);
   for (int it = 0; it < 20; ++it) {
-    const double bw2 = 2.0 * std::pow(1.5 * sigma, 2), window = 3.0 * sigma;
+    const double window = 3.0 * sigma;
     for_each_index<ConcurrencyTag>(0, m, [&](std::size_t s_i) {
       const std::size_t i = s_i * stride;
       thread_local std::vector<double> off;
@@ -265,16 +277,7 @@ double sheet_noise(const Local_points& cloud, const Neighborhood& nb, const std:
         if (normals[i].dot(normals[j]) > 0.9)
           off.push_back(normals[i].dot(cloud.local[j] - cloud.local[i]));
       }
-      double level = 0;
-      for (int m = 0; m < 5; ++m) {
-        double sw = std::exp(-level * level / bw2), so = 0;
-        for (double o : off) {
-          const double w = std::exp(-(o - level) * (o - level) / bw2);
-          sw += w;
-          so += w * o;
-        }
-        level = so / sw;
-      }
+      const double level = sheet_level(off, 1.5 * sigma);
       double s2 = 0, c = 0;
       for (double o : off)
         if (std::abs(o - level) < window) {

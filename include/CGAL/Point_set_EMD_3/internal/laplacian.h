@@ -25,6 +25,7 @@
 #define CGAL_POINT_SET_EMD_3_INTERNAL_LAPLACIAN_H
 
 #include <CGAL/Point_set_EMD_3/internal/concurrency.h>
+#include <CGAL/Point_set_EMD_3/internal/feature_normals.h>
 #include <CGAL/Point_set_EMD_3/internal/huge_pages.h>
 #include <CGAL/Point_set_EMD_3/internal/local_geometry.h>
 #include <CGAL/Point_set_EMD_3/internal/point_cloud.h>
@@ -245,35 +246,22 @@ inline void apply_offset_gate(const Local_points& cloud, const Neighborhood& nb,
 {
   const std::size_t k = nb.k;
   const std::size_t* nbr = nb.neighbors(i);
-  thread_local std::vector<double> off;
+  thread_local std::vector<double> off, like_off;
   off.assign(k, 0.0);
-  thread_local std::vector<char> valid, like;
+  like_off.clear();
+  thread_local std::vector<char> valid;
   valid.assign(k, 0);
-  like.assign(k, 0);
   for (std::size_t a = 0; a < k; ++a) {
     const Vec3 b = N[i] + N[nbr[a]];
     const double len = b.norm();
     if (len > 1e-6) { // opposite normals are cut by the normal factor already
       off[a] = b.dot(cloud.local[nbr[a]] - cloud.local[i]) / len;
       valid[a] = 1;
-      like[a] = N[i].dot(N[nbr[a]]) > 0.9;
+      if (N[i].dot(N[nbr[a]]) > 0.9)
+        like_off.push_back(off[a]);
     }
   }
-  const double inv_bw = 1.0 / (2.0 * std::pow(1.5 * fw.offset_scale, 2));
-  double level = 0;
-  for (int it = 0; it < 5; ++it) {
-    double sw = std::exp(-level * level * inv_bw), so = 0; // the point itself, at 0
-    for (std::size_t a = 0; a < k; ++a)
-      if (like[a]) {
-        const double d = off[a] - level;
-        const double kw = std::exp(-d * d * inv_bw);
-        sw += kw;
-        so += kw * off[a];
-      }
-    if (!(sw > 0))
-      break;
-    level = so / sw;
-  }
+  const double level = sheet_level(like_off, 1.5 * fw.offset_scale);
   for (std::size_t a = 0; a < k; ++a)
     if (valid[a]) {
       const double excess = std::max(0.0, std::abs(off[a] - level) - fw.offset_gate) / fw.offset_scale;

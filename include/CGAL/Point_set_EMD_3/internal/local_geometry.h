@@ -13,6 +13,7 @@
 #include <Eigen/Core>
 #include <Eigen/Eigenvalues>
 
+#include <algorithm>
 #include <cmath>
 #include <vector>
 
@@ -28,22 +29,33 @@ struct Local_frame
   Vec3 tangent2 = Vec3::UnitY();
 };
 
+/// Scatter matrix of point i and its m nearest neighbours (m = 0: all k) about
+/// their centroid, which is returned relative to p_i.
+inline Eigen::Matrix3d neighborhood_covariance(const Local_points& cloud, const Neighborhood& nb,
+                                               std::size_t i, std::size_t m, Vec3& centroid)
+{
+  const std::size_t* nbr = nb.neighbors(i);
+  const std::size_t k = m > 0 ? std::min(m, nb.k) : nb.k;
+  const Vec3& pi = cloud.local[i];
+  centroid = Vec3::Zero(); // relative to p_i
+  for (std::size_t a = 0; a < k; ++a)
+    centroid += cloud.local[nbr[a]] - pi;
+  centroid /= double(k + 1);
+  Eigen::Matrix3d cov = (centroid * centroid.transpose()); // the point itself, at 0
+  for (std::size_t a = 0; a < k; ++a) {
+    const Vec3 d = cloud.local[nbr[a]] - pi - centroid;
+    cov += d * d.transpose();
+  }
+  return cov;
+}
+
 /// Principal-component frame of a point and its k neighbours (covariance about
 /// their centroid; the normal is the axis of least variance).
 inline Local_frame principal_frame(const Local_points& cloud, const Neighborhood& nb,
                                    std::size_t i)
 {
-  const std::size_t* nbr = nb.neighbors(i);
-  const Vec3& pi = cloud.local[i];
-  Vec3 centroid = Vec3::Zero(); // relative to p_i
-  for (std::size_t a = 0; a < nb.k; ++a)
-    centroid += cloud.local[nbr[a]] - pi;
-  centroid /= double(nb.k + 1);
-  Eigen::Matrix3d cov = (centroid * centroid.transpose()); // the point itself, at 0
-  for (std::size_t a = 0; a < nb.k; ++a) {
-    const Vec3 d = cloud.local[nbr[a]] - pi - centroid;
-    cov += d * d.transpose();
-  }
+  Vec3 centroid;
+  const Eigen::Matrix3d cov = neighborhood_covariance(cloud, nb, i, 0, centroid);
   Local_frame frame;
   if (!(cov.trace() > 0))
     return frame; // all neighbours coincide with the point: any frame will do
