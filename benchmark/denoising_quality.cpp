@@ -554,6 +554,22 @@ static void run_score(const Options& o, Score_results& results, unsigned k)
 // ---------------------------------------------------------------------------
 // Tables and verdicts
 
+/// A Markdown table header: the leading columns, then one column per method,
+/// each named with `suffix` appended.
+static void table_header(std::ostream& md, const std::vector<std::string>& lead,
+                         const std::vector<std::string>& methods, const std::string& suffix)
+{
+  md << '|';
+  for (const std::string& c : lead)
+    md << ' ' << c << " |";
+  for (const std::string& m : methods)
+    md << ' ' << m << suffix << " |";
+  md << "\n|";
+  for (std::size_t i = 0; i < lead.size() + methods.size(); ++i)
+    md << "---|";
+  md << '\n';
+}
+
 template <typename M>
 static double med(const std::vector<M>& v, double M::*field)
 {
@@ -570,13 +586,7 @@ static std::string cad_tables(const Options& o, const Cad_results& R, std::vecto
   md << "RMS point-to-surface distance in units of h, overall | within 2 h of the sharp edges "
         "(medians over "
      << o.seeds << " seeds, " << o.points << " points). Best peer in **bold** per column pair.\n\n";
-  md << "| shape | σ/h | k |";
-  for (const std::string& m : method_names)
-    md << ' ' << m << " |";
-  md << "\n|---|---|---|";
-  for (std::size_t i = 0; i < method_names.size(); ++i)
-    md << "---|";
-  md << '\n';
+  table_header(md, {"shape", "σ/h", "k"}, method_names, "");
   struct Worst
   {
     double value = -1;
@@ -709,14 +719,8 @@ static std::string score_tables(const Options& o, const Score_results& R, unsign
   md << "ScoreDenoise protocol (unit bounding sphere; CD and P2M × 10⁴; medians over " << o.seeds
      << " seeds; k = " << k << " for every method that takes k). The shapes are ours, not the "
         "PU-Net test set of the published tables.\n\n";
-  md << "| shape | points | σ |";
   std::vector<std::string> methods = {"noisy", "jet", "bilateral", "WLOP", "RIMLS", "EMD"};
-  for (const std::string& m : methods)
-    md << ' ' << m << " CD / P2M |";
-  md << "\n|---|---|---|";
-  for (std::size_t i = 0; i < methods.size(); ++i)
-    md << "---|";
-  md << '\n';
+  table_header(md, {"shape", "points", "σ"}, methods, " CD / P2M");
   std::map<std::size_t, std::map<double, std::map<std::string, std::vector<double>>>> mean_p2m, mean_cd;
   for (const auto& [shape, by_n] : R)
     for (const auto& [n, by_sigma] : by_n)
@@ -735,13 +739,8 @@ static std::string score_tables(const Options& o, const Score_results& R, unsign
         }
         md << '\n';
       }
-  md << "\nMeans over the shapes:\n\n| points | σ |";
-  for (const std::string& m : methods)
-    md << ' ' << m << " CD / P2M |";
-  md << "\n|---|---|";
-  for (std::size_t i = 0; i < methods.size(); ++i)
-    md << "---|";
-  md << '\n';
+  md << "\nMeans over the shapes:\n\n";
+  table_header(md, {"points", "σ"}, methods, " CD / P2M");
   for (const auto& [n, by_sigma] : mean_p2m)
     for (const auto& [sigma, by_method] : by_sigma) {
       md << "| " << n << " | " << format("%.0f %%", 100 * sigma) << " |";
