@@ -8,7 +8,7 @@
 //   denoising_quality [--quick] [--shapes cube,prism,...] [--sigmas 0.5,1,2,3]
 //                     [--ks 15,24,30] [--seeds 3] [--points 20000]
 //                     [--protocol cad|score|both] [--score-points 10000,50000]
-//                     [--no-rimls] [--no-wlop] [--no-alg1] [--write-readme FILE]
+//                     [--no-rimls] [--no-wlop] [--no-alg1] [--no-oriented] [--write-readme FILE]
 //                     [--emd-passes N] [--emd-tau T] [--emd-imfs N]
 //
 // Protocol "cad": n points sampled at random by area (default 20000), isotropic
@@ -18,6 +18,8 @@
 // the edge's convexity (bias and spread); the mean angle between the jet normals
 // of the output (same k) and the exact normals in the band; the Chamfer distance
 // both ways to the clean points (mean distances, so that holes and clusters count).
+// "EMD oriented" (plate only): emd_smooth_point_set given jet normals oriented by
+// the side of the exact normals, as a scanner's viewpoints would orient them.
 //
 // Protocol "score": as ScoreDenoise (Luo and Hu, ICCV 2021) evaluates: the clean
 // cloud scaled into the unit bounding sphere (bounding-box centre, largest radius
@@ -266,8 +268,28 @@ static std::vector<Point> run_rimls(const std::vector<Point>& p, unsigned k, boo
 
 
 
-static std::vector<Point> run_emd(std::vector<Point> p, unsigned k, bool algorithm_1, const Run_settings& s)
+// `true_normals` not empty: the normal_map holds jet normals (same k) oriented by
+// the side of the exact normals, as a scanner's viewpoints orient them.
+static std::vector<Point> run_emd(std::vector<Point> p, unsigned k, bool algorithm_1, const Run_settings& s,
+                                  const std::vector<V3>& true_normals = {})
 {
+  if (!true_normals.empty()) {
+    std::vector<Point_with_normal> pn(p.size());
+    for (std::size_t i = 0; i < p.size(); ++i)
+      pn[i] = Point_with_normal(p[i], Vector(0, 0, 0));
+    const auto pm = CGAL::First_of_pair_property_map<Point_with_normal>();
+    const auto nm = CGAL::Second_of_pair_property_map<Point_with_normal>();
+    CGAL::jet_estimate_normals<Tag>(pn, k, CGAL::parameters::point_map(pm).normal_map(nm));
+    for (std::size_t i = 0; i < p.size(); ++i) {
+      const V3& t = true_normals[i];
+      if (pn[i].second * Vector(t.x(), t.y(), t.z()) < 0)
+        pn[i].second = -pn[i].second;
+    }
+    CGAL::emd_smooth_point_set<Tag>(pn, k, CGAL::parameters::point_map(pm).normal_map(nm));
+    for (std::size_t i = 0; i < p.size(); ++i)
+      p[i] = pn[i].first;
+    return p;
+  }
   std::vector<std::size_t> idx(p.size());
   std::iota(idx.begin(), idx.end(), std::size_t(0));
   auto pm = CGAL::make_property_map(p);
@@ -411,10 +433,12 @@ static const std::vector<std::string> all_shapes = {"cube", "octahedron", "prism
                                                     "boss", "fillet", "plate", "sphere"};
 
 static void sample_noisy(const cad::Shape& shape, std::size_t n, double sigma, std::uint64_t seed,
-                         std::vector<Point>& clean, std::vector<Point>& noisy)
+                         std::vector<Point>& clean, std::vector<Point>& noisy, std::vector<V3>* normals = nullptr)
 {
   std::vector<V3> p, nrm;
   shape.sample(n, 1000 + seed, p, nrm);
+  if (normals)
+    *normals = nrm;
   EMD_test::Random rng(7919 * seed + 17);
   clean.resize(n);
   noisy.resize(n);
@@ -433,12 +457,12 @@ struct Options
   std::size_t seeds = 3, points = 20000;
   std::vector<std::size_t> score_points = {10000, 50000};
   std::vector<double> score_sigmas = {0.01, 0.02, 0.03};
-  bool cad = true, score = true, rimls = true, wlop = true, alg1 = true;
+  bool cad = true, score = true, rimls = true, wlop = true, alg1 = true, oriented = true;
   std::string readme;
   Run_settings run;
 };
 
-static const std::vector<std::string> method_names = {"noisy", "jet", "bilateral", "WLOP", "RIMLS", "EMD", "EMD Alg.1"};
+static const std::vector<std::string> method_names = {"noisy", "jet", "bilateral", "WLOP", "RIMLS", "EMD", "EMD Alg.1", "EMD oriented"};
 
 // results[shape][sigma][k][method] -> per-seed metrics
 typedef std::map<std::string, std::map<double, std::map<unsigned, std::map<std::string, std::vector<Cad_metrics>>>>> Cad_results;
@@ -451,7 +475,8 @@ static void run_cad(const Options& o, Cad_results& results)
     for (double sigma : o.sigmas)
       for (std::size_t seed = 1; seed <= o.seeds; ++seed) {
         std::vector<Point> clean, noisy;
-        sample_noisy(shape, o.points, sigma * h, seed, clean, noisy);
+        std::vector<V3> true_normals;
+        sample_noisy(shape, o.points, sigma * h, seed, clean, noisy, &true_normals);
         Cad_metrics wlop;
         if (o.wlop) {
           const double t0 = now();
@@ -485,6 +510,8 @@ static void run_cad(const Options& o, Cad_results& results)
           measure("EMD", [&] { return run_emd(noisy, k, false, o.run); });
           if (o.alg1 && sigma <= 1.0) // its target is at σ ≤ 1 h
             measure("EMD Alg.1", [&] { return run_emd(noisy, k, true, o.run); });
+          if (o.oriented && name == "plate")
+            measure("EMD oriented", [&] { return run_emd(noisy, k, false, o.run, true_normals); });
           std::fprintf(stderr, "%-10s %4.2f %zu %2u", name.c_str(), sigma, seed, k);
           for (const char* m : {"jet", "bilateral", "RIMLS", "EMD", "EMD Alg.1"})
             if (r.count(m))
@@ -600,7 +627,7 @@ static std::string cad_tables(const Options& o, const Cad_results& R, std::vecto
     }
   };
   Worst edge_vs_peer, all_vs_peer, sphere_vs_peer, heavy_vs_cgal, alg2_vs_alg1, k_growth, plate_vs_noisy,
-    plate_vs_peer;
+    plate_vs_peer, oriented_vs_noisy, oriented_vs_peer;
   for (const auto& [shape, by_sigma] : R)
     for (const auto& [sigma, by_k] : by_sigma)
       for (const auto& [k, by_method] : by_k) {
@@ -647,6 +674,11 @@ static std::string cad_tables(const Options& o, const Cad_results& R, std::vecto
         if (shape == "plate") {
           plate_vs_noisy.update(ea / get("noisy", &Cad_metrics::rms_all), where.str());
           plate_vs_peer.update(ea / best_all, where.str());
+          const double eo = get("EMD oriented", &Cad_metrics::rms_all);
+          if (!std::isnan(eo)) {
+            oriented_vs_noisy.update(eo / get("noisy", &Cad_metrics::rms_all), where.str());
+            oriented_vs_peer.update(eo / best_all, where.str());
+          }
         }
         if (sharp && k == 30 && by_sigma.at(sigma).count(15)) {
           const auto& m15 = by_sigma.at(sigma).at(15);
@@ -671,6 +703,8 @@ static std::string cad_tables(const Options& o, const Cad_results& R, std::vecto
   verdict("edge band at k = 30 within 10 % of k = 15", k_growth);
   verdict("thin plate closer than the noisy input (ratio < 1)", plate_vs_noisy);
   verdict("thin plate no worse than the best peer", plate_vs_peer);
+  verdict("thin plate, oriented normals given, closer than the noisy input", oriented_vs_noisy);
+  verdict("thin plate, oriented normals given, no worse than the best peer", oriented_vs_peer);
 
   // Bias / spread by convexity, normals and Chamfer, for EMD and the peers at σ ≤ 1 h.
   md << "\nNear the edges (within 2 h), σ ≤ 1 h: signed error by convexity, bias / spread in h "
@@ -809,6 +843,7 @@ int main(int argc, char** argv)
     } else if (a == "--no-rimls") o.rimls = false;
     else if (a == "--no-wlop") o.wlop = false;
     else if (a == "--no-alg1") o.alg1 = false;
+    else if (a == "--no-oriented") o.oriented = false;
     else if (a == "--write-readme") o.readme = next();
     else if (a == "--emd-passes") o.run.emd_passes = std::size_t(std::atol(next().c_str()));
     else if (a == "--emd-tau") o.run.emd_tau = std::atof(next().c_str());
@@ -816,7 +851,7 @@ int main(int argc, char** argv)
     else {
       std::fprintf(stderr, "usage: %s [--quick] [--shapes a,b] [--sigmas 0.5,1] [--ks 15,30] [--seeds N]\n"
                            "  [--points N] [--protocol cad|score|both] [--score-points 10000,50000]\n"
-                           "  [--no-rimls] [--no-wlop] [--no-alg1] [--write-readme FILE]\n"
+                           "  [--no-rimls] [--no-wlop] [--no-alg1] [--no-oriented] [--write-readme FILE]\n"
                            "  [--emd-passes N] [--emd-tau T] [--emd-imfs N]\n", argv[0]);
       return 2;
     }

@@ -191,6 +191,57 @@ static void benchmark_targets()
         plate.emd.all / plate.best_all());
 }
 
+/// The plate 3 h thick at σ = 1 h, where a spanning tree orients both sides alike
+/// and the sheets' noise overlaps: given normals oriented by the true side (jet
+/// normals, as a scanner's viewpoints orient them), the feature-aware operator
+/// keeps the sides apart; given exact normals with `use_given_normals`, it uses
+/// them as they are. Medians over three seeds against jet and bilateral.
+static void thin_plate_with_oriented_normals()
+{
+  std::cout << "emd_smooth_point_set with oriented normals on the thin plate, sigma = 1 h" << std::endl;
+  const std::size_t n = 8000;
+  const cad::Shape plate = cad::thin_plate_for(n, 3.0);
+  const double h = plate.spacing(n);
+  const auto pm = CGAL::First_of_pair_property_map<Point_with_normal>();
+  const auto nm = CGAL::Second_of_pair_property_map<Point_with_normal>();
+  std::vector<double> noisy, jet, bil, oriented, exact;
+  for (std::uint64_t seed = 1; seed <= 3; ++seed) {
+    std::vector<cad::V3> v, nv;
+    plate.sample(n, 1000 + seed, v, nv);
+    Random rng(7919 * seed + 17);
+    std::vector<Point_with_normal> pn, given;
+    for (std::size_t i = 0; i < v.size(); ++i) {
+      const Point q(v[i].x() + rng.gaussian(h), v[i].y() + rng.gaussian(h), v[i].z() + rng.gaussian(h));
+      pn.emplace_back(q, Vector(0, 0, 0));
+      given.emplace_back(q, Vector(nv[i].x(), nv[i].y(), nv[i].z()));
+    }
+    const std::vector<Point> p = points_of(pn);
+    std::vector<Point> j = p;
+    CGAL::jet_smooth_point_set<Tag>(j, k);
+    CGAL::jet_estimate_normals<Tag>(pn, k, CGAL::parameters::point_map(pm).normal_map(nm));
+    for (std::size_t i = 0; i < pn.size(); ++i)
+      if (pn[i].second * given[i].second < 0)
+        pn[i].second = -pn[i].second;
+    CGAL::emd_smooth_point_set<Tag>(pn, k, CGAL::parameters::point_map(pm).normal_map(nm));
+    CGAL::emd_smooth_point_set<Tag>(given, k, EMD::parameters::use_given_normals(true,
+                                                CGAL::parameters::point_map(pm).normal_map(nm)));
+    noisy.push_back(cad_rms(plate, p, h).all);
+    jet.push_back(cad_rms(plate, j, h).all);
+    bil.push_back(cad_rms(plate, bilateral(p, k), h).all);
+    oriented.push_back(cad_rms(plate, points_of(pn), h).all);
+    exact.push_back(cad_rms(plate, points_of(given), h).all);
+  }
+  const auto med = [](const std::vector<double>& x) { return median3(x[0], x[1], x[2]); };
+  const double best = std::min(med(jet), med(bil));
+  std::cout << "  median RMS / h: noisy " << med(noisy) << "; jet " << med(jet) << "; bilateral " << med(bil)
+            << "; emd, oriented jet normals " << med(oriented) << "; emd, exact normals as given " << med(exact)
+            << std::endl;
+  check(med(oriented) <= 0.6 * best, "  oriented normals: <= 0.6 x the best peer's (emd / best)",
+        med(oriented) / best);
+  check(med(exact) <= 0.6 * best, "  exact normals as given: <= 0.6 x the best peer's (emd / best)",
+        med(exact) / best);
+}
+
 int main()
 {
   std::cout << "emd_smooth_point_set (defaults) against CGAL::jet_smooth_point_set, k = 15"
@@ -211,5 +262,6 @@ int main()
     compare(sphere, sigma, false);
   }
   benchmark_targets();
+  thin_plate_with_oriented_normals();
   return finish("test_denoising");
 }

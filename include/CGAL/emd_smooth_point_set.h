@@ -58,7 +58,14 @@ namespace CGAL {
    - `gamma` (Eq. 21) = 3 instead of 6: with noise of the order of the spacing the
      lower envelope followed at a convex edge (Eq. 22) lies on the noise minima, so a
      sharper shock pushes edge points outwards by a fraction of σ.
-   The user's `normal_map`, if given, provides the normals of every pass.
+   The user's `normal_map`, if given, orients the normals of every pass; the
+   feature-aware operator estimates their directions itself unless
+   `use_given_normals` is `true`. Oriented normals matter on parts a few spacings
+   thick: without them both sides of such a sheet are oriented alike and only the
+   offset gate keeps them apart, which it cannot once σ approaches a third of the
+   thickness (a 3 h plate at σ = h: 1.25 h RMS without normals, 0.30 h with jet
+   normals oriented by the true side, as a scanner's viewpoints orient them;
+   jet smoothing 0.78 h; benchmark/README.md).
 
    \tparam ConcurrencyTag `CGAL::Sequential_tag` or `CGAL::Parallel_tag`.
    \tparam PointRange a model of `Range`; its value type is the key type of the maps.
@@ -70,7 +77,8 @@ namespace CGAL {
           (`point_map`, which must be writable here, `normal_map`, `callback`,
           `number_of_imfs` = 3 by default, `decomposition_algorithm`, `mu`,
           `gamma` = 3 by default, `tau` = 0.25 by default, `alpha`, `theta`,
-          `feature_aware_laplacian` = `true` by default, `noise_level`, ...) and
+          `feature_aware_laplacian` = `true` by default, `noise_level`,
+          `use_given_normals`, ...) and
           `number_of_passes` (default 3, at least 1).
 
    \return `true` on completion, `false` if the callback cancelled; then the points are

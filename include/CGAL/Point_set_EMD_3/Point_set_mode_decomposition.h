@@ -129,11 +129,13 @@ public:
      `feature_aware_laplacian` (default `false` here, `true` in `emd_smooth_point_set()`;
      Algorithm 2 only) replaces, for the signal and the reconstruction, the operator of
      the paper by one that cuts across sharp edges and thin sheets: normals that do not
-     average across edges (estimated over 60 neighbours; the user's `normal_map` is
-     kept), D (Eq. 13-16) voted with them, the Laplacian of Eq. 8 times a factor that
-     cuts neighbours of another normal and neighbours more than 2σ off the point's
-     tangent plane, and a reconstruction along the normals only, L U = (f' - f) N,
-     followed by a projection of points left on the wrong side of a neighbouring face.
+     average across edges (estimated over 60 neighbours, oriented like the user's
+     `normal_map` if given; with `use_given_normals` = `true`, default `false`, the
+     given normals are used as they are), D (Eq. 13-16) voted with them, the
+     Laplacian of Eq. 8 times a factor that cuts neighbours of another normal and
+     neighbours more than 2σ off the point's tangent plane, and a reconstruction
+     along the normals only, L U = (f' - f) N, followed by a projection of points
+     left on the wrong side of a neighbouring face.
      The envelopes keep L_D of Eq. 17. σ is `noise_level` (a length), by default
      estimated from the points (`noise_level()`). Each departure and the number behind
      it: the user manual, "Choices the paper leaves open", and benchmark/README.md.
@@ -174,14 +176,16 @@ public:
     progress.enter_stage(0.1, 0.15);
     if (feature_operator) {
       // The normals that do not blend across edges, over larger neighbourhoods
-      // (internal/feature_normals.h); the user's normals are kept as they are.
+      // (internal/feature_normals.h), oriented like the user's normals if given:
+      // their orientation, which a scanner knows, is what a spanning tree gets
+      // wrong on thin sheets (benchmark/README.md, "Oriented normals").
       noise = internal::plane_fit_noise<ConcurrencyTag>(geometry->cloud, geometry->neighborhood);
       feature_neighborhood = std::make_shared<internal::Neighborhood>();
       const std::size_t kf = internal::feature_neighborhood_size(k, geometry->size());
       if (!internal::compute_neighborhood<ConcurrencyTag>(geometry->cloud, unsigned(kf), *feature_neighborhood, progress))
         return false;
       std::vector<double>().swap(feature_neighborhood->squared_distance); // only the indices are used
-      if (!user_normals)
+      if (!user_normals || !s.use_given_normals)
         normals = internal::feature_aware_normals<ConcurrencyTag>(geometry->cloud, *feature_neighborhood, normals, noise);
     }
     if (!progress.report(1.0))
@@ -421,6 +425,7 @@ private:
     s.solver_tolerance = choose_parameter(get_parameter(np, EMD::internal_np::solver_tolerance), 1e-6);
     s.feature_aware_laplacian = choose_parameter(get_parameter(np, EMD::internal_np::feature_aware_laplacian), false);
     s.noise_level = internal::optional_positive_parameter(np, EMD::internal_np::noise_level, "noise_level");
+    s.use_given_normals = choose_parameter(get_parameter(np, EMD::internal_np::use_given_normals), false);
     if (!(s.sd_threshold > 0 && std::isfinite(s.sd_threshold)))
       throw Invalid_input("sd_threshold must be finite and positive");
     if (!(s.mu >= 0 && std::isfinite(s.mu)))

@@ -69,6 +69,7 @@ CGAL_EMD_TAG(solver_tolerance)
 CGAL_EMD_TAG(number_of_passes)
 CGAL_EMD_TAG(feature_aware_laplacian)
 CGAL_EMD_TAG(noise_level)
+CGAL_EMD_TAG(use_given_normals)
 #undef CGAL_EMD_TAG
 } // namespace internal_np
 
@@ -118,6 +119,7 @@ CGAL_EMD_PARAMETER(solver_tolerance)          ///< tolerance of the iterative en
 CGAL_EMD_PARAMETER(number_of_passes)          ///< passes of `emd_smooth_point_set()`
 CGAL_EMD_PARAMETER(feature_aware_laplacian)   ///< Algorithm 2: edge-cutting signal and reconstruction (`bool`)
 CGAL_EMD_PARAMETER(noise_level)               ///< σ of the input's noise, a length (default: estimated)
+CGAL_EMD_PARAMETER(use_given_normals)         ///< feature-aware operator: the `normal_map` as given, not only its orientation (`bool`)
 /// @}
 #undef CGAL_EMD_PARAMETER
 

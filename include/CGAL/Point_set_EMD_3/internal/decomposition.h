@@ -44,6 +44,7 @@ struct Decomposition_settings
   double solver_tolerance = 1e-6;
   bool feature_aware_laplacian = false; ///< the feature-aware operator of the denoising
   double noise_level = 0;               ///< σ of the offset gate, a length; 0: estimated
+  bool use_given_normals = false;       ///< feature-aware operator: the user's normals as given
 };
 
 /// Local maxima and minima of `s` over the k-neighbourhood (Section 3.2).
