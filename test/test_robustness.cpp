@@ -1,16 +1,26 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
 //
 // Foundation functions under change of scale and origin, on bad input, with
-// both orders of named parameters, and under cancellation through `callback`.
+// both orders of named parameters, and under cancellation through `callback`;
+// every public function on clouds with exact and near duplicates; and a
+// randomized test: every public function on a few hundred small awkward clouds
+// must finish with finite output, or raise a package exception with the input
+// bitwise unchanged; and two denoisings at once in two threads of one program.
 
 #include "EMD_test_util.h"
 
 #include <CGAL/compute_laplacian_signal.h>
 #include <CGAL/compute_structure_measure.h>
+#include <CGAL/emd_detect_feature_points.h>
+#include <CGAL/emd_enhance_point_set.h>
+#include <CGAL/emd_smooth_point_set.h>
 #include <CGAL/point_set_laplacian_matrix.h>
 
 #include <cstring>
+#include <functional>
 #include <limits>
+#include <map>
+#include <thread>
 
 using namespace EMD_test;
 namespace EMD = CGAL::Point_set_EMD_3;
@@ -226,11 +236,408 @@ static void test_cancellation()
         reported.back() == 1.0, "progress is monotone and reaches 1", double(reported.size()));
 }
 
+static double max_distance(const Point& a, const Point& b) { return std::sqrt(CGAL::squared_distance(a, b)); }
+
+/// A sphere of 3000 points in which point 0 has 200 more copies, exact or moved by
+/// 1e-12 h: every copy ends where point 0 ends without them, the other points as
+/// they end without them, and nothing is NaN. Too few distinct points for k: a
+/// clear error.
+static void test_coincident_points()
+{
+  std::cout << "Coincident points count once" << std::endl;
+  const std::vector<Point_with_normal> sphere = sample_sphere(3000, 1.0);
+  const double h = mean_nearest_neighbor_distance(sphere);
+  const std::size_t n = sphere.size(), copies = 200;
+  Indexed_cloud alone(sphere);
+  CGAL::emd_smooth_point_set<CGAL::Sequential_tag>(alone.indices, k, CGAL::parameters::point_map(alone.point_map()));
+  std::vector<double> D_alone(n), f_alone(n);
+  {
+    Indexed_cloud c(sphere);
+    CGAL::compute_structure_measure<CGAL::Sequential_tag>(c.indices, k,
+      EMD::parameters::structure_measure_map(CGAL::make_property_map(D_alone)).point_map(c.point_map()));
+    CGAL::compute_laplacian_signal<CGAL::Sequential_tag>(c.indices, k,
+      EMD::parameters::signal_map(CGAL::make_property_map(f_alone)).point_map(c.point_map()));
+  }
+  for (double jitter : {0.0, 1e-12}) {
+    const std::string what = jitter > 0 ? "near duplicates (1e-12 h)" : "exact duplicates";
+    std::vector<Point_with_normal> pwn = sphere;
+    const Point& p0 = sphere[0].first;
+    for (std::size_t c = 0; c < copies; ++c) {
+      const double e = jitter * h * double(c % 7);
+      pwn.emplace_back(Point(p0.x() + e, p0.y() - e, p0.z() + 0.5 * e), sphere[0].second);
+    }
+    Indexed_cloud dup(pwn);
+    bool ok = true;
+    double worst = 0;
+    try {
+      CGAL::emd_smooth_point_set<CGAL::Sequential_tag>(dup.indices, k, CGAL::parameters::point_map(dup.point_map()));
+      for (std::size_t i = 0; i < dup.size(); ++i) {
+        const Point& p = dup.points[i];
+        ok = ok && std::isfinite(p.x()) && std::isfinite(p.y()) && std::isfinite(p.z());
+        worst = std::max(worst, max_distance(p, alone.points[i < n ? i : 0]));
+      }
+    } catch (const std::exception& e) {
+      std::cout << "  exception: " << e.what() << std::endl;
+      ok = false;
+    }
+    check(ok && worst <= 1e-9 * h, "  " + what + ": emd_smooth_point_set as without the copies (max distance / h)",
+          worst / h);
+    dup = Indexed_cloud(pwn); // the input again, not the smoothed points
+    std::vector<double> D(dup.size()), f(dup.size());
+    double dD = 0, df = 0;
+    ok = true;
+    try {
+      CGAL::compute_structure_measure<CGAL::Sequential_tag>(dup.indices, k,
+        EMD::parameters::structure_measure_map(CGAL::make_property_map(D)).point_map(dup.point_map()));
+      CGAL::compute_laplacian_signal<CGAL::Sequential_tag>(dup.indices, k,
+        EMD::parameters::signal_map(CGAL::make_property_map(f)).point_map(dup.point_map()));
+      for (std::size_t i = 0; i < dup.size(); ++i) {
+        ok = ok && std::isfinite(D[i]) && std::isfinite(f[i]);
+        dD = std::max(dD, std::abs(D[i] - D_alone[i < n ? i : 0]));
+        df = std::max(df, std::abs(f[i] - f_alone[i < n ? i : 0]));
+      }
+    } catch (const std::exception& e) {
+      std::cout << "  exception: " << e.what() << std::endl;
+      ok = false;
+    }
+    check(ok && dD <= 1e-9, "  " + what + ": structure measure as without the copies (max difference)", dD);
+    check(ok && df <= 1e-9 * (max_abs(f_alone) + 1e-300), "  " + what + ": signal as without the copies (max difference)", df);
+    ok = true;
+    try {
+      const Eigen::SparseMatrix<double> L = CGAL::point_set_laplacian_matrix<CGAL::Sequential_tag>(
+        dup.indices, k, CGAL::parameters::point_map(dup.point_map()));
+      ok = L.rows() == Eigen::Index(dup.size()) && L.cols() == Eigen::Index(dup.size());
+      for (Eigen::Index c = 0; c < L.outerSize(); ++c)
+        for (Eigen::SparseMatrix<double>::InnerIterator it(L, c); it; ++it)
+          ok = ok && std::isfinite(it.value());
+      std::vector<std::size_t> features;
+      CGAL::emd_detect_feature_points<CGAL::Sequential_tag>(dup.indices, k, std::back_inserter(features),
+                                                            CGAL::parameters::point_map(dup.point_map()));
+      for (std::size_t i : features)
+        ok = ok && i < dup.size();
+    } catch (const std::exception& e) {
+      std::cout << "  exception: " << e.what() << std::endl;
+      ok = false;
+    }
+    check(ok, "  " + what + ": Laplacian matrix (n x n, finite) and feature points");
+  }
+  // 300 points but only 10 distinct: fewer than k + 1
+  std::vector<Point> few;
+  for (int c = 0; c < 30; ++c)
+    for (std::size_t i = 0; i < 10; ++i)
+      few.push_back(sphere[i].first);
+  expect_all_invalid("10 distinct points among 300", cloud_of(few), k);
+}
+
+// ---------------------------------------------------------------------------
+// Randomized robustness
+
+static bool same_bits(const std::vector<Point>& a, const std::vector<Point>& b)
+{
+  if (a.size() != b.size())
+    return false;
+  for (std::size_t i = 0; i < a.size(); ++i)
+    for (int c = 0; c < 3; ++c) {
+      const double x = a[i][c], y = b[i][c];
+      if (std::memcmp(&x, &y, sizeof(double)) != 0)
+        return false;
+    }
+  return true;
+}
+
+static bool finite_point(const Point& p) { return std::isfinite(p.x()) && std::isfinite(p.y()) && std::isfinite(p.z()); }
+
+/// Outcomes of the calls, by kind of cloud.
+struct Tally
+{
+  std::map<std::string, std::map<std::string, int>> count;
+  std::vector<std::string> failures;
+};
+
+/// One call: `run` returns false if its output is not finite or not sensible;
+/// on a package exception, `unchanged` must hold.
+static void attempt(Tally& t, const std::string& kind, const std::string& what, const std::function<bool()>& run,
+                    const std::function<bool()>& unchanged)
+{
+  std::string outcome;
+  try {
+    outcome = run() ? "finite" : "FAIL: bad output";
+  } catch (const EMD::Invalid_input&) {
+    outcome = unchanged() ? "Invalid_input" : "FAIL: input changed";
+  } catch (const EMD::Numerical_failure&) {
+    outcome = unchanged() ? "Numerical_failure" : "FAIL: input changed";
+  } catch (const std::exception& e) {
+    outcome = std::string("FAIL: other exception");
+    t.failures.push_back(kind + " / " + what + ": " + e.what());
+  }
+  if (outcome.compare(0, 4, "FAIL") == 0 && t.failures.size() < 20)
+    t.failures.push_back(kind + " / " + what + ": " + outcome);
+  ++t.count[kind][outcome];
+}
+
+/// Every public function on `pts` with k and the named parameters `np`.
+template <typename NP>
+static void run_all(Tally& t, const std::string& kind, const std::vector<Point>& pts, unsigned int kk, const NP& np)
+{
+  const std::size_t n = pts.size();
+  std::vector<std::size_t> idx(n);
+  std::iota(idx.begin(), idx.end(), std::size_t(0));
+  std::vector<Point> p = pts;
+  auto pm = CGAL::make_property_map(p);
+  const auto untouched = [&] { return same_bits(p, pts); };
+  std::vector<double> out(n, -7.0);
+  const auto out_untouched = [&] {
+    for (double x : out)
+      if (x != -7.0)
+        return false;
+    return untouched();
+  };
+  attempt(t, kind, "compute_structure_measure", [&] {
+    CGAL::compute_structure_measure<CGAL::Sequential_tag>(idx, kk,
+      EMD::parameters::structure_measure_map(CGAL::make_property_map(out), np.point_map(pm)));
+    for (double x : out)
+      if (!(x >= 0 && x <= 1))
+        return false;
+    return true;
+  }, out_untouched);
+  std::fill(out.begin(), out.end(), -7.0);
+  attempt(t, kind, "compute_laplacian_signal", [&] {
+    CGAL::compute_laplacian_signal<CGAL::Sequential_tag>(idx, kk,
+      EMD::parameters::signal_map(CGAL::make_property_map(out), np.point_map(pm)));
+    return std::all_of(out.begin(), out.end(), [](double x) { return std::isfinite(x); });
+  }, out_untouched);
+  attempt(t, kind, "point_set_laplacian_matrix", [&] {
+    const Eigen::SparseMatrix<double> L =
+      CGAL::point_set_laplacian_matrix<CGAL::Sequential_tag>(idx, kk, np.point_map(pm));
+    if (L.rows() != Eigen::Index(n))
+      return false;
+    for (Eigen::Index c = 0; c < L.outerSize(); ++c)
+      for (Eigen::SparseMatrix<double>::InnerIterator it(L, c); it; ++it)
+        if (!std::isfinite(it.value()))
+          return false;
+    return true;
+  }, untouched);
+  attempt(t, kind, "Point_set_mode_decomposition", [&] {
+    EMD::Point_set_mode_decomposition<CGAL::Sequential_tag> d;
+    d.compute(idx, kk, np.point_map(pm));
+    const auto all_finite = [](const std::vector<double>& v) {
+      return std::all_of(v.begin(), v.end(), [](double x) { return std::isfinite(x); });
+    };
+    bool ok = d.size() == n && all_finite(d.signal()) && all_finite(d.residue()) && all_finite(d.structure_measure());
+    for (std::size_t l = 0; l < d.number_of_imfs(); ++l)
+      ok = ok && all_finite(d.imf(l));
+    const std::vector<double> g = d.synthesize({2.0, 0.5});
+    ok = ok && all_finite(g);
+    for (const auto& q : d.reconstruct(g))
+      ok = ok && q.allFinite();
+    for (std::size_t i = 0; ok && i < n; i += 97)
+      for (std::size_t j : d.neighbors(i))
+        ok = ok && j < n && j != i;
+    return ok;
+  }, untouched);
+  attempt(t, kind, "emd_smooth_point_set", [&] {
+    CGAL::emd_smooth_point_set<CGAL::Sequential_tag>(idx, kk, np.point_map(pm));
+    return std::all_of(p.begin(), p.end(), [](const Point& q) { return finite_point(q); });
+  }, untouched);
+  p = pts;
+  attempt(t, kind, "emd_enhance_point_set", [&] {
+    CGAL::emd_enhance_point_set<CGAL::Sequential_tag>(idx, kk,
+      EMD::parameters::scaling_coefficients(std::vector<double>{1.5, 1.2}, np.point_map(pm)));
+    return std::all_of(p.begin(), p.end(), [](const Point& q) { return finite_point(q); });
+  }, untouched);
+  p = pts;
+  attempt(t, kind, "emd_detect_feature_points", [&] {
+    std::vector<std::size_t> f;
+    CGAL::emd_detect_feature_points<CGAL::Sequential_tag>(idx, kk, std::back_inserter(f), np.point_map(pm));
+    return std::all_of(f.begin(), f.end(), [&](std::size_t i) { return i < n; }) && std::is_sorted(f.begin(), f.end());
+  }, untouched);
+}
+
+/// A random base surface: a sphere, a plane patch or a box, with a little noise.
+static std::vector<Point> random_base(Random& rng, std::size_t n)
+{
+  std::vector<Point> p;
+  const int shape = int(rng.uniform() * 3);
+  for (std::size_t i = 0; i < n; ++i) {
+    double x, y, z;
+    if (shape == 0) {
+      do {
+        x = rng.gaussian(); y = rng.gaussian(); z = rng.gaussian();
+      } while (x * x + y * y + z * z < 1e-6);
+      const double r = std::sqrt(x * x + y * y + z * z);
+      x /= r; y /= r; z /= r;
+    } else if (shape == 1) {
+      x = rng.uniform(-1, 1); y = rng.uniform(-1, 1); z = 0;
+    } else {
+      const int face = int(rng.uniform() * 6);
+      const double u = rng.uniform(-1, 1), v = rng.uniform(-1, 1), w = face % 2 ? 1.0 : -1.0;
+      x = face / 2 == 0 ? w : u; y = face / 2 == 1 ? w : (face / 2 == 0 ? u : v); z = face / 2 == 2 ? w : v;
+    }
+    const double s = 0.01 * rng.uniform();
+    p.emplace_back(x + rng.gaussian(s), y + rng.gaussian(s), z + rng.gaussian(s));
+  }
+  return p;
+}
+
+static void test_randomized()
+{
+  std::cout << "Randomized robustness: every public function on small awkward clouds" << std::endl;
+  const char* kinds[] = {"plain", "duplicates", "collinear/coplanar/isolated", "far clusters, outliers",
+                         "extreme scale and offset", "NaN or Inf", "extreme k", "extreme parameters"};
+  Tally t;
+  const int per_kind = 20;
+  for (int kind = 0; kind < 8; ++kind)
+    for (int c = 0; c < per_kind; ++c) {
+      Random rng(1000003ull * std::uint64_t(kind) + std::uint64_t(c) + 1);
+      const std::size_t n = 100 + std::size_t(rng.uniform() * 900);
+      std::vector<Point> p = random_base(rng, n);
+      unsigned int kk = 8 + unsigned(rng.uniform() * 20);
+      const auto pick = [&](std::size_t m) { return std::size_t(rng.uniform() * double(m)) % m; };
+      switch (kind) {
+        case 1: { // clusters of exact copies, some larger than k, and near copies
+          const int clusters = 1 + int(rng.uniform() * 4);
+          for (int q = 0; q < clusters; ++q) {
+            const Point a = p[pick(p.size())];
+            const std::size_t m = 1 + pick(3 * kk);
+            const double e = rng.uniform() < 0.5 ? 0.0 : 1e-13;
+            for (std::size_t r = 0; r < m; ++r)
+              p.emplace_back(a.x() + e * double(r % 3), a.y(), a.z());
+          }
+          break;
+        }
+        case 2: { // a collinear or coplanar subset, isolated points
+          const Point a = p[pick(p.size())];
+          const std::size_t m = 5 + pick(100);
+          const bool line = rng.uniform() < 0.5;
+          for (std::size_t r = 0; r < m; ++r)
+            p.emplace_back(a.x() + 0.01 * double(r), a.y() + (line ? 0.0 : 0.05 * rng.uniform()), a.z() + 0.5);
+          for (int r = 0; r < 3; ++r)
+            p.emplace_back(rng.uniform(-5, 5), rng.uniform(-5, 5), rng.uniform(-5, 5));
+          break;
+        }
+        case 3: { // a far copy of the cloud, and outliers
+          const double far = std::pow(10.0, rng.uniform(1, 6));
+          const std::size_t m = p.size() / 2;
+          for (std::size_t r = 0; r < m; ++r)
+            p.emplace_back(p[r].x() + far, p[r].y(), p[r].z());
+          for (int r = 0; r < 5; ++r)
+            p.emplace_back(rng.uniform(-1, 1) * far, rng.uniform(-1, 1) * far, rng.uniform(-1, 1) * far);
+          break;
+        }
+        case 4: { // scale 1e-6..1e6 and georeferenced offsets
+          const double s = std::pow(10.0, rng.uniform(-6, 6)), o = std::pow(10.0, rng.uniform(0, 7));
+          for (Point& q : p)
+            q = Point(s * q.x() + o, s * q.y() - o, s * q.z() + 0.5 * o);
+          break;
+        }
+        case 5: { // a NaN or an infinity
+          const double bad = rng.uniform() < 0.5 ? std::numeric_limits<double>::quiet_NaN()
+                                                 : std::numeric_limits<double>::infinity();
+          Point& q = p[pick(p.size())];
+          q = Point(q.x(), bad, q.z());
+          break;
+        }
+        case 6: { // k from 2 to beyond n
+          const std::size_t choices[] = {2, 3, p.size() / 2, p.size() - 2, p.size() - 1, p.size(), p.size() + 5};
+          kk = unsigned(choices[pick(7)]);
+          break;
+        }
+        default:
+          break;
+      }
+      const std::string name = kinds[kind];
+      if (kind != 7) {
+        run_all(t, name, p, kk, CGAL::parameters::default_values());
+        continue;
+      }
+      // extreme, and some invalid, parameter values
+      const double big[] = {0.0, 1e-12, 1e-3, 1.0, 1e3, 1e12, -1.0, std::numeric_limits<double>::quiet_NaN()};
+      const auto value = [&] { return big[pick(8)]; };
+      const std::size_t imfs = 1 + pick(15), passes = 1 + pick(4);
+      const auto np = EMD::parameters::number_of_imfs(imfs, EMD::parameters::tau(value(),
+        EMD::parameters::mu(value(), EMD::parameters::gamma(value(), EMD::parameters::number_of_passes(passes)))));
+      switch (pick(3)) {
+        case 0: run_all(t, name, p, kk, np); break;
+        case 1: run_all(t, name, p, kk, EMD::parameters::alpha(value(), EMD::parameters::theta(value(), np))); break;
+        default:
+          run_all(t, name, p, kk, EMD::parameters::decomposition_algorithm(
+            EMD::Decomposition_algorithm::MESH_FREE_EMD, EMD::parameters::max_sifting_iterations(1 + pick(20), np)));
+      }
+    }
+  // the summary table
+  std::cout << "  | kind of cloud | clouds | calls | finite | Invalid_input | Numerical_failure | failed |\n"
+            << "  |---|---|---|---|---|---|---|\n";
+  int failed = 0;
+  for (const char* kind : kinds) {
+    const auto& m = t.count[kind];
+    int calls = 0, bad = 0;
+    for (const auto& [outcome, c] : m) {
+      calls += c;
+      if (outcome.compare(0, 4, "FAIL") == 0)
+        bad += c;
+    }
+    const auto get = [&](const char* o) { auto it = m.find(o); return it == m.end() ? 0 : it->second; };
+    std::cout << "  | " << kind << " | " << per_kind << " | " << calls << " | " << get("finite") << " | "
+              << get("Invalid_input") << " | " << get("Numerical_failure") << " | " << bad << " |\n";
+    failed += bad;
+  }
+  for (const std::string& f : t.failures)
+    std::cout << "    " << f << "\n";
+  check(failed == 0, "every call finished with finite output or a package exception, input unchanged",
+        double(failed));
+}
+
+#ifdef CGAL_LINKED_WITH_TBB
+/// Two emd_smooth_point_set<Parallel_tag> calls and two decompositions running at
+/// once in two std::threads give bitwise what each gives alone, and the OpenBLAS
+/// thread count ends as it started.
+static void test_concurrent_calls()
+{
+  std::cout << "Concurrent calls from two threads" << std::endl;
+  const int blas_before = EMD::internal::openblas_threads();
+  std::vector<Point_with_normal> a = sample_sphere(4000, 1.0), b = noisy_cube(2.0, 0.06, 0.01, 5);
+  add_gaussian_noise(a, 0.01, 3);
+  const auto smooth = [](std::vector<Point> p) {
+    CGAL::emd_smooth_point_set<CGAL::Parallel_tag>(p, k);
+    return p;
+  };
+  const auto decompose = [](const std::vector<Point>& p) {
+    EMD::Point_set_mode_decomposition<CGAL::Parallel_tag> d;
+    d.compute(p, k, EMD::parameters::number_of_imfs(6));
+    return d.residue();
+  };
+  const std::vector<Point> pa = points_of(a), pb = points_of(b);
+  const std::vector<Point> alone_a = smooth(pa), alone_b = smooth(pb);
+  const std::vector<double> ra = decompose(pa), rb = decompose(pb);
+  std::vector<Point> together_a, together_b;
+  std::vector<double> ta, tb;
+  {
+    std::thread t1([&] { together_a = smooth(pa); ta = decompose(pa); });
+    std::thread t2([&] { tb = decompose(pb); together_b = smooth(pb); });
+    t1.join();
+    t2.join();
+  }
+  const auto same = [](const std::vector<double>& x, const std::vector<double>& y) {
+    return x.size() == y.size() && std::memcmp(x.data(), y.data(), x.size() * sizeof(double)) == 0;
+  };
+  check(same_bits(together_a, alone_a) && same_bits(together_b, alone_b),
+        "  emd_smooth_point_set in two threads: bitwise as alone");
+  check(same(ta, ra) && same(tb, rb), "  decompositions in two threads: bitwise as alone");
+  check(EMD::internal::openblas_threads() == blas_before, "  the OpenBLAS thread count ends as it started",
+        double(EMD::internal::openblas_threads()));
+}
+#endif
+
 int main()
 {
   test_invariance();
   test_bad_input();
   test_named_parameter_orders();
   test_cancellation();
+  test_coincident_points();
+  test_randomized();
+#ifdef CGAL_LINKED_WITH_TBB
+  test_concurrent_calls();
+#endif
   return finish("test_robustness");
 }

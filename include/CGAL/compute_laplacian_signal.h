@@ -143,11 +143,13 @@ bool compute_laplacian_signal(const PointRange& points, unsigned int k,
   if (!EMD::internal::build_local_geometry<ConcurrencyTag>(std::move(cloud), k, geometry,
                                                           progress, 0.0, 0.5))
     return false;
+  // coincident points count once, with their first copy's normal
   const std::vector<EMD::internal::Vec3> normals =
-    EMD::internal::signal_normals<ConcurrencyTag>(std::move(given), geometry);
+    EMD::internal::signal_normals<ConcurrencyTag>(geometry.coincident.compact(std::move(given)), geometry);
   if (!EMD::internal::laplacian<ConcurrencyTag>(geometry, alpha, {}, L, progress, 0.5, 1.0))
     return false;
-  const std::vector<double> f = EMD::internal::laplacian_signal(geometry, L, normals);
+  const std::vector<double> f =
+    geometry.coincident.expand(EMD::internal::laplacian_signal(geometry, L, normals));
 
   std::size_t i = 0;
   for (const auto& item : points)

@@ -114,6 +114,7 @@ bool compute_structure_measure(const PointRange& points, unsigned int k,
   progress.enter_stage(0.8, 1.0);
   if (!EMD::internal::structure_measure<ConcurrencyTag>(geometry, theta, D, progress))
     return false;
+  D = geometry.coincident.expand(std::move(D)); // every copy of a point gets its value
 
   std::size_t i = 0;
   for (const auto& item : points)

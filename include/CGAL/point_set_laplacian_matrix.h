@@ -140,9 +140,10 @@ point_set_laplacian_matrix(const PointRange& points, unsigned int k,
   if (!EMD::internal::build_local_geometry<ConcurrencyTag>(std::move(cloud), k, geometry,
                                                           progress, 0.0, 0.6))
     return Eigen::SparseMatrix<double>();
-  if (!EMD::internal::laplacian<ConcurrencyTag>(geometry, alpha, D, L, progress, 0.6, 1.0))
+  if (!EMD::internal::laplacian<ConcurrencyTag>(geometry, alpha, geometry.coincident.compact(std::move(D)), L,
+                                                progress, 0.6, 1.0))
     return Eigen::SparseMatrix<double>();
-  return Eigen::SparseMatrix<double>(L);
+  return EMD::internal::expand_coincident(geometry.coincident, L);
 }
 
 } // namespace CGAL

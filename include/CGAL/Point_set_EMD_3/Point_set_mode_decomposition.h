@@ -168,7 +168,9 @@ public:
     if (!internal::build_local_geometry<ConcurrencyTag>(std::move(cloud), k, *geometry, progress, 0.0, 0.1))
       return false;
     const bool user_normals = !given.empty();
-    std::vector<Vector> normals = internal::signal_normals<ConcurrencyTag>(std::move(given), *geometry);
+    // coincident points count once, with their first copy's normal
+    std::vector<Vector> normals =
+      internal::signal_normals<ConcurrencyTag>(geometry->coincident.compact(std::move(given)), *geometry);
     const bool feature_aware = s.algorithm == Decomposition_algorithm::FEATURE_PRESERVING_EMD;
     const bool feature_operator = feature_aware && s.feature_aware_laplacian;
     double noise = 0, gate_sigma = 0;
@@ -250,6 +252,11 @@ public:
     m_normals = std::move(normals);
     m_signal = std::move(f);
     m_structure_measure = std::move(D);
+    // what the accessors return, one value per input point
+    m_input_normals = geometry->coincident.any() ? geometry->coincident.expand(m_normals) : std::vector<Vector>();
+    m_input_signal = geometry->coincident.any() ? geometry->coincident.expand(m_signal) : std::vector<double>();
+    m_input_structure_measure =
+      geometry->coincident.any() ? geometry->coincident.expand(m_structure_measure) : std::vector<double>();
     m_result = std::move(result);
     m_tau = tau * scale;
     m_feature_operator = feature_operator;
@@ -262,23 +269,26 @@ public:
 
   /// Number of IMFs d actually extracted (at most `number_of_imfs`).
   std::size_t number_of_imfs() const { return m_result.imfs.size(); }
-  /// Number of points.
-  std::size_t size() const { return m_signal.size(); }
+  /// Number of points (each copy of a coincident point counts).
+  std::size_t size() const { return m_geometry ? m_geometry->coincident.input_size(m_signal.size()) : 0; }
   /// IMF h_{i+1}, i in [0, number_of_imfs()), one value per point in input order.
   std::vector<double> imf(std::size_t i) const
   {
     if (i >= number_of_imfs())
       throw Invalid_input("imf(i): i is not smaller than number_of_imfs()");
-    return to_std(m_result.imfs[i]);
+    return coincident().expand(to_std(m_result.imfs[i]));
   }
   /// The residue r_d.
-  std::vector<double> residue() const { return to_std(m_result.residue); }
+  std::vector<double> residue() const { return coincident().expand(to_std(m_result.residue)); }
   /// The decomposed signal f (Eq. 2).
-  const std::vector<double>& signal() const { return m_signal; }
+  const std::vector<double>& signal() const { return coincident().any() ? m_input_signal : m_signal; }
   /// The structure measure D (Eq. 16, in [0, 1]).
-  const std::vector<double>& structure_measure() const { return m_structure_measure; }
+  const std::vector<double>& structure_measure() const
+  {
+    return coincident().any() ? m_input_structure_measure : m_structure_measure;
+  }
   /// The unit normals used for the signal and the reconstruction.
-  const std::vector<Vector>& normals() const { return m_normals; }
+  const std::vector<Vector>& normals() const { return coincident().any() ? m_input_normals : m_normals; }
   /// Sifting iterations per IMF (1 for Algorithm 2).
   const std::vector<std::size_t>& sifting_iterations() const { return m_result.sifting_iterations; }
   /// The σ of the feature-aware operator's offset gate: the user's `noise_level`,
@@ -293,8 +303,14 @@ public:
     check_computed();
     if (i >= size())
       throw Invalid_input("neighbors(i): i is not the index of a point");
+    // a copy of a coincident point has the neighbours of its point, each given by
+    // its first copy
     const auto& nb = m_geometry->neighborhood;
-    return std::vector<std::size_t>(nb.neighbors(i), nb.neighbors(i) + nb.k);
+    const std::size_t u = coincident().distinct(i);
+    std::vector<std::size_t> out(nb.neighbors(u), nb.neighbors(u) + nb.k);
+    for (std::size_t& j : out)
+      j = coincident().input(j);
+    return out;
   }
 
   /// f' = Σ φ_i h_i + r_d (Eq. 23). Missing coefficients count as 1.
@@ -307,22 +323,24 @@ public:
     Eigen::VectorXd g = m_result.residue;
     for (std::size_t i = 0; i < m_result.imfs.size(); ++i)
       g += (i < phi.size() ? phi[i] : 1.0) * m_result.imfs[i];
-    return to_std(g);
+    return coincident().expand(to_std(g));
   }
 
   /// New positions (in input order, absolute coordinates) reconstructed from the
   /// edited signal `f_prime` (Eq. 11-12). Throws `Invalid_input` if `f_prime` has a
   /// non-finite value or the wrong size.
-  std::vector<Vector> reconstruct(const std::vector<double>& f_prime)
+  std::vector<Vector> reconstruct(const std::vector<double>& edited)
   {
     check_computed();
-    if (f_prime.size() != size())
+    if (edited.size() != size())
       throw Invalid_input("the edited signal has a different number of values than points");
-    for (double x : f_prime)
+    for (double x : edited)
       if (!std::isfinite(x))
         throw Invalid_input("the edited signal has a non-finite value");
+    // coincident points move as their first copy
+    const std::vector<double> f_prime = coincident().compact(edited);
     const auto& cloud = m_geometry->cloud;
-    const std::size_t n = size();
+    const std::size_t n = cloud.size();
     prepare_reconstruction();
 #ifdef CGAL_POINT_SET_EMD_3_TRACE_SOLVES
     const auto trace_t0 = std::chrono::steady_clock::now();
@@ -358,7 +376,7 @@ public:
                                                                30.0 * CGAL_PI / 180.0, 6, 2.5 * spacing());
     for (Vector& p : local)
       p += cloud.origin;
-    return local;
+    return coincident().expand(std::move(local));
   }
 
   /// Factorises LᵀL + (τ s)² I (Eq. 12) now, once: every later `reconstruct()` is
@@ -374,6 +392,12 @@ public:
   }
 
 private:
+  const internal::Coincident_points& coincident() const
+  {
+    static const internal::Coincident_points none;
+    return m_geometry ? m_geometry->coincident : none;
+  }
+
   void prepare_reconstruction()
   {
 #ifdef CGAL_POINT_SET_EMD_3_TRACE_SOLVES
@@ -456,9 +480,14 @@ private:
 
   std::shared_ptr<internal::Local_geometry> m_geometry;
   internal::Row_matrix m_L;
+  // over the distinct points (internal/coincident_points.h) ...
   std::vector<Vector> m_normals;
   std::vector<double> m_signal;
   std::vector<double> m_structure_measure;
+  // ... and over the input points, when some coincide
+  std::vector<Vector> m_input_normals;
+  std::vector<double> m_input_signal;
+  std::vector<double> m_input_structure_measure;
   internal::Decomposition_result m_result;
   double m_tau = 0;
   bool m_feature_operator = false;

@@ -9,6 +9,7 @@
 #define CGAL_POINT_SET_EMD_3_INTERNAL_OPERATORS_H
 
 #include <CGAL/Point_set_EMD_3/exceptions.h>
+#include <CGAL/Point_set_EMD_3/internal/coincident_points.h>
 #include <CGAL/Point_set_EMD_3/internal/concurrency.h>
 #include <CGAL/Point_set_EMD_3/internal/laplacian.h>
 #include <CGAL/Point_set_EMD_3/internal/local_geometry.h>
@@ -16,6 +17,7 @@
 
 #include <Eigen/Sparse>
 
+#include <sstream>
 #include <vector>
 
 namespace CGAL {
@@ -27,7 +29,8 @@ typedef Eigen::SparseMatrix<double, Eigen::RowMajor> Row_matrix;
 /// Neighbourhoods, frames and scales of a point set.
 struct Local_geometry
 {
-  Local_points cloud;
+  Local_points cloud;             ///< the distinct points (internal/coincident_points.h)
+  Coincident_points coincident;   ///< input points -> distinct points
   Neighborhood neighborhood;
   std::vector<Local_frame> frames;
   double spacing = 0;             ///< mean nearest-neighbour distance h
@@ -36,18 +39,42 @@ struct Local_geometry
   std::size_t size() const { return cloud.size(); }
 };
 
-/// Validates `cloud` (throws `Invalid_input`) and computes its local geometry.
+/// Throws `Invalid_input` if merging coincident points left fewer than k + 1.
+inline void check_distinct_points(const Local_points& distinct, const Coincident_points& map, unsigned int k)
+{
+  if (distinct.size() < std::size_t(k) + 1) {
+    std::ostringstream os;
+    os << "only " << distinct.size() << " distinct points among " << map.input_size(distinct.size())
+       << " for k = " << k << " neighbours: at least k + 1 = " << (std::size_t(k) + 1)
+       << " are needed (coincident points count once)";
+    throw Invalid_input(os.str());
+  }
+}
+
+/// Validates `cloud` (throws `Invalid_input`), merges its coincident points and
+/// computes the local geometry of the distinct ones.
 /// Returns false if cancelled.
 template <typename ConcurrencyTag>
 bool build_local_geometry(Local_points cloud, unsigned int k, Local_geometry& g,
                           Progress& progress, double from = 0.0, double to = 1.0)
 {
   check_point_set(cloud, k);
+  g.coincident = merge_exact_duplicates(cloud);
+  check_distinct_points(cloud, g.coincident, k);
   g.cloud = std::move(cloud);
   progress.enter_stage(from, from + 0.7 * (to - from));
   if (!compute_neighborhood<ConcurrencyTag>(g.cloud, k, g.neighborhood, progress))
     return false;
   g.spacing = mean_spacing(g.neighborhood);
+  // Points closer than 1e-9 h are merged too, and the neighbourhoods found again.
+  const Coincident_points near = merge_near_duplicates(g.cloud, g.neighborhood, 1e-9 * g.spacing);
+  if (near.any()) {
+    g.coincident.then(near);
+    check_distinct_points(g.cloud, g.coincident, k);
+    if (!compute_neighborhood<ConcurrencyTag>(g.cloud, k, g.neighborhood, progress))
+      return false;
+    g.spacing = mean_spacing(g.neighborhood);
+  }
   g.neighborhood_radius = mean_neighborhood_radius(g.neighborhood);
   if (!(g.neighborhood_radius > 0))
     throw Invalid_input("every point coincides with its k nearest neighbours: "
