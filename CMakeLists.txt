@@ -7,6 +7,7 @@ option(BUILD_EXAMPLES   "Build the examples"            ON)
 option(BUILD_BENCHMARKS "Build the benchmark programs"  OFF)
 option(BUILD_DOC        "Add the doc target (Doxygen)"  OFF)
 option(POINT_SET_EMD_3_WITH_CHOLMOD "Use SuiteSparse/CHOLMOD when found" ON)
+option(POINT_SET_EMD_3_SANITIZE "Build the tests with AddressSanitizer and UBSan" OFF)
 
 if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
   set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
