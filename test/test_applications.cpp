@@ -51,6 +51,27 @@ static void test_feature_points()
   check(corners_found >= 6, "feature points at (nearly) every corner", double(corners_found));
 }
 
+/// Smooth shapes have no feature points: a sphere and a torus, clean and with
+/// noise of 0.3 h, give (nearly) none with the defaults.
+static void test_no_feature_points_on_smooth_shapes()
+{
+  std::cout << "Feature points (defaults) on smooth shapes" << std::endl;
+  const std::vector<std::pair<const char*, std::vector<Point_with_normal>>> shapes = {
+    {"sphere", sample_sphere(3000, 1.0)}, {"torus", sample_torus(1.0, 0.4, 0.05)}};
+  for (const auto& [name, clean] : shapes)
+    for (double sigma : {0.0, 0.3}) {
+      std::vector<Point_with_normal> pwn = clean;
+      if (sigma > 0)
+        add_gaussian_noise(pwn, sigma * mean_nearest_neighbor_distance(pwn), 9);
+      Indexed_cloud c(pwn);
+      std::vector<std::size_t> features;
+      CGAL::emd_detect_feature_points<CGAL::Sequential_tag>(c.indices, k, std::back_inserter(features),
+        CGAL::parameters::point_map(c.point_map()));
+      check(features.size() <= 2, std::string("  ") + name + ", sigma = " + std::to_string(sigma).substr(0, 3) +
+            " h, " + std::to_string(c.size()) + " points: at most 2 feature points", double(features.size()));
+    }
+}
+
 static void test_enhancement()
 {
   std::cout << "emd_enhance_point_set (Eq. 23) on a noisy sphere" << std::endl;
@@ -99,6 +120,7 @@ static void test_enhancement()
 int main()
 {
   test_feature_points();
+  test_no_feature_points_on_smooth_shapes();
   test_enhancement();
   return finish("test_applications");
 }

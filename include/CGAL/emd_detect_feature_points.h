@@ -52,7 +52,13 @@ std::vector<std::size_t> extremum_counts(const Decomposition& decomposition)
    Detects feature points (Section 5.2): the signal is decomposed into d IMFs
    (`number_of_imfs`, default 10) and a point is a feature point when it is a local
    extremum (maximum or minimum over its k nearest neighbours) of at least t of them
-   (`feature_threshold`, default 4). The paper uses t = 8 of 10; with the IMFs of
+   (`feature_threshold`, default 4) and its structure measure D (Eq. 16) is at least
+   `min_structure_measure` (default 0.05; 0 turns the test off). On smooth surfaces
+   the extrema of the IMFs recur by chance: without the D test the defaults found 14,
+   107 and 8 points on a sphere of 3000 points at σ = 0, 0.3 h and h, and 4, 213 and
+   19 on a torus of 6285; with it 0, 0 and 7, and 0, 0 and 19. The points found on a
+   cube have D ≥ 0.1 (D is about 0.13 on right-angled edges), those on the sphere and
+   torus at σ ≤ 0.3 h D ≤ 0.025; at σ = h the noise raises D everywhere. The paper uses t = 8 of 10; with the IMFs of
    Algorithm 2 (no sifting), extrema shift by a neighbour or two from one level to
    the next, and on a cube with noise of 0.1 h no point is an extremum of more than 7
    of 10 IMFs, while the 37 points that are extrema of 4 or more all lie within 2 h
@@ -69,12 +75,14 @@ std::vector<std::size_t> extremum_counts(const Decomposition& decomposition)
    \param points the input points; they are not modified.
    \param k the number of nearest neighbours (at least 2).
    \param output receives the indices of the feature points.
-   \param np named parameters: `number_of_imfs`, `feature_threshold`, and those of
+   \param np named parameters: `number_of_imfs`, `feature_threshold`,
+          `min_structure_measure`, and those of
           `Point_set_EMD_3::Point_set_mode_decomposition::compute()`.
 
    \return `true` on completion, `false` if the callback cancelled (then nothing was
            written to `output`).
-   \throw Point_set_EMD_3::Invalid_input as the decomposition, and for t = 0 or t > d.
+   \throw Point_set_EMD_3::Invalid_input as the decomposition, for t = 0 or t > d, and
+          for `min_structure_measure` outside [0, 1].
 */
 template <typename ConcurrencyTag, typename PointRange, typename OutputIterator,
           typename NamedParameters = parameters::Default_named_parameters>
@@ -89,6 +97,9 @@ bool emd_detect_feature_points(const PointRange& points, unsigned int k, OutputI
     np, EMD::internal_np::number_of_imfs, "number_of_imfs", 10, 1, 1000);
   const std::size_t t = EMD::internal::count_parameter(
     np, EMD::internal_np::feature_threshold, "feature_threshold", 4, 1, d);
+  const double min_D = choose_parameter(get_parameter(np, EMD::internal_np::min_structure_measure), 0.05);
+  if (!(min_D >= 0 && min_D <= 1))
+    throw EMD::Invalid_input("min_structure_measure must lie in [0, 1]");
 
   EMD::Point_set_mode_decomposition<ConcurrencyTag> decomposition;
   if (!decomposition.compute(points, k, EMD::parameters::number_of_imfs(d, np)))
@@ -97,8 +108,9 @@ bool emd_detect_feature_points(const PointRange& points, unsigned int k, OutputI
   const std::size_t threshold =
     std::max<std::size_t>(1, std::size_t(std::ceil(double(t) * double(extracted) / double(d))));
   const std::vector<std::size_t> count = EMD::internal::extremum_counts(decomposition);
+  const std::vector<double>& D = decomposition.structure_measure();
   for (std::size_t i = 0; i < count.size(); ++i)
-    if (count[i] >= threshold)
+    if (count[i] >= threshold && D[i] >= min_D)
       *output++ = i;
   return true;
 }

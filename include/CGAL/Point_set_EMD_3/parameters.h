@@ -70,6 +70,7 @@ CGAL_EMD_TAG(number_of_passes)
 CGAL_EMD_TAG(feature_aware_laplacian)
 CGAL_EMD_TAG(noise_level)
 CGAL_EMD_TAG(use_given_normals)
+CGAL_EMD_TAG(min_structure_measure)
 #undef CGAL_EMD_TAG
 } // namespace internal_np
 
@@ -120,6 +121,7 @@ CGAL_EMD_PARAMETER(number_of_passes)          ///< passes of `emd_smooth_point_s
 CGAL_EMD_PARAMETER(feature_aware_laplacian)   ///< Algorithm 2: edge-cutting signal and reconstruction (`bool`)
 CGAL_EMD_PARAMETER(noise_level)               ///< σ of the input's noise, a length (default: estimated)
 CGAL_EMD_PARAMETER(use_given_normals)         ///< feature-aware operator: the `normal_map` as given, not only its orientation (`bool`)
+CGAL_EMD_PARAMETER(min_structure_measure)     ///< feature points: least structure measure D (Eq. 16), in [0, 1]
 /// @}
 #undef CGAL_EMD_PARAMETER
 
