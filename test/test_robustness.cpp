@@ -352,6 +352,7 @@ struct Tally
 {
   std::map<std::string, std::map<std::string, int>> count;
   std::vector<std::string> failures;
+  std::string current; ///< the cloud being run, for the failure messages
 };
 
 /// One call: `run` returns false if its output is not finite or not sensible;
@@ -368,10 +369,10 @@ static void attempt(Tally& t, const std::string& kind, const std::string& what, 
     outcome = unchanged() ? "Numerical_failure" : "FAIL: input changed";
   } catch (const std::exception& e) {
     outcome = std::string("FAIL: other exception");
-    t.failures.push_back(kind + " / " + what + ": " + e.what());
+    t.failures.push_back(t.current + " / " + what + ": " + e.what());
   }
   if (outcome.compare(0, 4, "FAIL") == 0 && t.failures.size() < 20)
-    t.failures.push_back(kind + " / " + what + ": " + outcome);
+    t.failures.push_back(t.current + " / " + what + ": " + outcome);
   ++t.count[kind][outcome];
 }
 
@@ -485,7 +486,7 @@ static void test_randomized()
   const char* kinds[] = {"plain", "duplicates", "collinear/coplanar/isolated", "far clusters, outliers",
                          "extreme scale and offset", "NaN or Inf", "extreme k", "extreme parameters"};
   Tally t;
-  const int per_kind = 20;
+  const int per_kind = 30;
   for (int kind = 0; kind < 8; ++kind)
     for (int c = 0; c < per_kind; ++c) {
       Random rng(1000003ull * std::uint64_t(kind) + std::uint64_t(c) + 1);
@@ -546,6 +547,7 @@ static void test_randomized()
           break;
       }
       const std::string name = kinds[kind];
+      t.current = name + " #" + std::to_string(c) + " (" + std::to_string(p.size()) + " points, k = " + std::to_string(kk) + ")";
       if (kind != 7) {
         run_all(t, name, p, kk, CGAL::parameters::default_values());
         continue;

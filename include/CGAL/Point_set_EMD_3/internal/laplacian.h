@@ -179,7 +179,7 @@ inline void correct_moments(const std::vector<Vec2>& t, std::vector<double>& w)
     second += w[a] * t[a].squaredNorm();
     wsum += w[a];
   }
-  if (!(second > 0)) {
+  if (!(second > 0) || !std::isfinite(4.0 / second)) { // no extent, or subnormal weights
     std::fill(w.begin(), w.end(), 0.0);
     return;
   }
@@ -289,9 +289,10 @@ inline void laplacian_row_weights(const Local_points& cloud, const Neighborhood&
   }
   for (std::size_t a = 0; a < k; ++a) {
     const std::size_t j = nbr[a];
-    // Eq. 4 without its factor 1 / (4 π α²), which the moment correction cancels
-    // and which over- or underflows for extreme coordinate scales.
-    double wij = std::exp(-0.25 * (d2[a] / alpha));                   // Eq. 4
+    // Eq. 4 without its factor 1 / (4 π α²), and relative to the nearest neighbour
+    // (d2[0]): the moment correction cancels any factor common to the row, and these
+    // would over- or underflow for extreme coordinate scales and far isolated points.
+    double wij = std::exp(-0.25 * ((d2[a] - d2[0]) / alpha));         // Eq. 4
     if (!D.empty() && beta2 > 0) {
       const double dD = D[i] - D[j];
       wij *= std::exp(-dD * dD / (2.0 * beta2));                      // Eq. 17
