@@ -14,6 +14,7 @@
 #include <CGAL/Exact_predicates_inexact_constructions_kernel.h>
 #include <CGAL/Point_set_3.h>
 #include <CGAL/Point_set_3/IO.h>
+#include <CGAL/tags.h>
 #include <CGAL/Point_set_EMD_3/Point_set_mode_decomposition.h>
 #include <CGAL/emd_smooth_point_set.h>
 
@@ -29,11 +30,7 @@ typedef Kernel::Point_3 Point;
 typedef CGAL::Point_set_3<Point> Point_set;
 namespace EMD = CGAL::Point_set_EMD_3;
 
-#ifdef CGAL_LINKED_WITH_TBB
-typedef CGAL::Parallel_tag Concurrency_tag;
-#else
-typedef CGAL::Sequential_tag Concurrency_tag;
-#endif
+typedef CGAL::Parallel_if_available_tag Concurrency_tag;
 
 // The surface of the cube [-1, 1]^3 on a grid of spacing 2/n, with noise.
 static Point_set noisy_cube(int n, double noise_fraction)

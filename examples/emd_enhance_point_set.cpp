@@ -12,8 +12,8 @@
 #include <CGAL/Exact_predicates_inexact_constructions_kernel.h>
 #include <CGAL/Point_set_3.h>
 #include <CGAL/Point_set_3/IO.h>
+#include <CGAL/tags.h>
 #include <CGAL/Point_set_EMD_3/Point_set_mode_decomposition.h>
-#include <CGAL/Point_set_EMD_3/internal/write_points.h>
 
 #include <chrono>
 #include <cmath>
@@ -25,11 +25,7 @@ typedef Kernel::Point_3 Point;
 typedef CGAL::Point_set_3<Point> Point_set;
 namespace EMD = CGAL::Point_set_EMD_3;
 
-#ifdef CGAL_LINKED_WITH_TBB
-typedef CGAL::Parallel_tag Concurrency_tag;
-#else
-typedef CGAL::Sequential_tag Concurrency_tag;
-#endif
+typedef CGAL::Parallel_if_available_tag Concurrency_tag;
 
 // A unit sphere (Fibonacci spiral) with ripples of amplitude 0.01.
 static Point_set rippled_sphere(std::size_t n)
@@ -77,8 +73,15 @@ int main(int argc, char** argv)
       const auto positions = decomposition.reconstruct(decomposition.synthesize(edit.second));
       t1 = std::chrono::steady_clock::now();
       Point_set out = points;
-      EMD::internal::write_positions(out, out.point_map(), positions);
-      CGAL::IO::write_PLY(edit.first, out, CGAL::parameters::stream_precision(17));
+      std::size_t i = 0;
+      for (Point_set::Index idx : out) { // the positions come in input order
+        const auto& p = positions[i++];
+        out.point(idx) = Point(p.x(), p.y(), p.z());
+      }
+      if (!CGAL::IO::write_PLY(edit.first, out, CGAL::parameters::stream_precision(17))) {
+        std::cerr << "Error: cannot write " << edit.first << std::endl;
+        return EXIT_FAILURE;
+      }
       std::cout << edit.first << ": phi = (" << edit.second[0] << ", " << edit.second[1] << ", "
                 << edit.second[2] << "), re-synthesis + reconstruction "
                 << std::chrono::duration<double>(t1 - t0).count() << " s" << std::endl;
