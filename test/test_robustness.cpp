@@ -287,8 +287,11 @@ static void test_coincident_points()
     double dD = 0, df = 0;
     ok = true;
     try {
+      std::vector<double> reported; // the neighbourhoods are found twice with near duplicates
       CGAL::compute_structure_measure<CGAL::Sequential_tag>(dup.indices, k,
-        EMD::parameters::structure_measure_map(CGAL::make_property_map(D)).point_map(dup.point_map()));
+        EMD::parameters::structure_measure_map(CGAL::make_property_map(D)).point_map(dup.point_map())
+          .callback(std::function<bool(double)>([&](double x) { reported.push_back(x); return true; })));
+      check(std::is_sorted(reported.begin(), reported.end()), "  " + what + ": progress is monotone");
       CGAL::compute_laplacian_signal<CGAL::Sequential_tag>(dup.indices, k,
         EMD::parameters::signal_map(CGAL::make_property_map(f)).point_map(dup.point_map()));
       for (std::size_t i = 0; i < dup.size(); ++i) {

@@ -82,8 +82,9 @@ public:
     if (m_cancelled)
       return false;
     if (m_callback) {
-      const double f = m_from + (m_to - m_from) * std::clamp(fraction, 0.0, 1.0);
-      if (!m_callback(f))
+      // never backwards, also where a stage is run again (coincident points merged)
+      m_last = std::max(m_last, m_from + (m_to - m_from) * std::clamp(fraction, 0.0, 1.0));
+      if (!m_callback(m_last))
         m_cancelled = true;
     }
     return !m_cancelled;
@@ -95,6 +96,7 @@ private:
   std::function<bool(double)> m_callback;
   double m_from = 0.0;
   double m_to = 1.0;
+  double m_last = 0.0;
   bool m_cancelled = false;
 };
 
