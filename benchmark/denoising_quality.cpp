@@ -165,14 +165,22 @@ static std::vector<Point> run_jet(std::vector<Point> p, unsigned k)
   return p;
 }
 
-static std::vector<Point_with_normal> with_oriented_normals(const std::vector<Point>& p, unsigned k)
+static std::vector<Point_with_normal> with_jet_normals(const std::vector<Point>& p, unsigned k)
 {
   std::vector<Point_with_normal> pn(p.size());
   for (std::size_t i = 0; i < p.size(); ++i)
     pn[i] = Point_with_normal(p[i], Vector(0, 0, 0));
+  CGAL::jet_estimate_normals<Tag>(pn, k,
+    CGAL::parameters::point_map(CGAL::First_of_pair_property_map<Point_with_normal>())
+      .normal_map(CGAL::Second_of_pair_property_map<Point_with_normal>()));
+  return pn;
+}
+
+static std::vector<Point_with_normal> with_oriented_normals(const std::vector<Point>& p, unsigned k)
+{
+  std::vector<Point_with_normal> pn = with_jet_normals(p, k);
   const auto pm = CGAL::First_of_pair_property_map<Point_with_normal>();
   const auto nm = CGAL::Second_of_pair_property_map<Point_with_normal>();
-  CGAL::jet_estimate_normals<Tag>(pn, k, CGAL::parameters::point_map(pm).normal_map(nm));
   CGAL::mst_orient_normals(pn, k, CGAL::parameters::point_map(pm).normal_map(nm));
   return pn;
 }
@@ -274,12 +282,9 @@ static std::vector<Point> run_emd(std::vector<Point> p, unsigned k, bool algorit
                                   const std::vector<V3>& true_normals = {})
 {
   if (!true_normals.empty()) {
-    std::vector<Point_with_normal> pn(p.size());
-    for (std::size_t i = 0; i < p.size(); ++i)
-      pn[i] = Point_with_normal(p[i], Vector(0, 0, 0));
+    std::vector<Point_with_normal> pn = with_jet_normals(p, k);
     const auto pm = CGAL::First_of_pair_property_map<Point_with_normal>();
     const auto nm = CGAL::Second_of_pair_property_map<Point_with_normal>();
-    CGAL::jet_estimate_normals<Tag>(pn, k, CGAL::parameters::point_map(pm).normal_map(nm));
     for (std::size_t i = 0; i < p.size(); ++i) {
       const V3& t = true_normals[i];
       if (pn[i].second * Vector(t.x(), t.y(), t.z()) < 0)
