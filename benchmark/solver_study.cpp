@@ -49,7 +49,7 @@ static double median(std::vector<double> v)
 struct Problem
 {
   std::vector<Point> points;
-  std::vector<std::size_t> nb; // n*k
+  std::vector<PSE::Neighbor_index> nb; // n*k
   std::size_t k = 15;
   SpMat L;
   double mean_abs_diag = 0.;

@@ -75,7 +75,7 @@ struct Solver_problem
     nb.k = k;
     for (std::size_t i = 0; i < n; ++i)
       for (std::size_t j : d.neighbors(i)) {
-        nb.index.push_back(j);
+        nb.index.push_back(EI::Neighbor_index(j));
         nb.squared_distance.push_back(0.0);
       }
     f = Eigen::Map<const Eigen::VectorXd>(d.signal().data(), Eigen::Index(n));
@@ -322,7 +322,8 @@ struct Morton_laplacian
 {
   std::vector<Eigen::Vector3d> points;
   Eigen::SparseMatrix<double> L;
-  std::vector<std::size_t> adj_ptr, adj;
+  std::vector<std::size_t> adj_ptr;
+  std::vector<EI::Neighbor_index> adj;
 
   template <typename Tag>
   static Morton_laplacian build(const std::vector<Point_with_normal>& pwn)
@@ -339,7 +340,7 @@ struct Morton_laplacian
     m.adj_ptr.assign(std::size_t(n) + 1, 0);
     for (Eigen::Index i = 0; i < n; ++i) {
       for (Eigen::SparseMatrix<double>::InnerIterator it(m.L, i); it; ++it)
-        if (it.row() != i) m.adj.push_back(std::size_t(it.row()));
+        if (it.row() != i) m.adj.push_back(EI::Neighbor_index(it.row()));
       m.adj_ptr[std::size_t(i) + 1] = m.adj.size();
     }
     return m;
@@ -426,16 +427,20 @@ static void test_single_precision_factor()
                             exact.solve(B, X2e);
   check(refactorised && (X2s - X2e).norm() / X2e.norm() < 1e-5,
         "after a second factorisation: single vs double (rel.)", refactorised ? (X2s - X2e).norm() / X2e.norm() : -1.);
-  // the flag travels with copy_analysis(); turning it off takes effect at once
+  // the flag travels with copy_analysis(); turned off, the double-precision values
+  // (released after each single-precision copy) come back with the next factorize()
   EI::Sparse_cholesky copy;
   const bool copied = copy.copy_analysis(single, A) && copy.factorize(A);
   check(copied && copy.single_precision_solves() && copy.solving_in_single_precision(),
         "copy_analysis() keeps single-precision solves");
   single.set_single_precision_solves(false);
   Eigen::MatrixXd X2d;
-  const bool off = !single.solving_in_single_precision() && single.solve(B, X2d) && refactorised;
+  check(!single.solving_in_single_precision() && !single.solve(B, X2d),
+        "flag off: no solve on the released double-precision factor");
+  const bool off = single.factorize(A2) && !single.solving_in_single_precision() && single.solve(B, X2d) &&
+                   refactorised;
   const double rel_off = off ? (X2d - X2e).norm() / X2e.norm() : -1.;
-  check(off && rel_off < 1e-14, "flag off: the double-precision solve at once (rel. to CHOLMOD's)", rel_off);
+  check(off && rel_off < 1e-14, "flag off, factorised again: the double-precision solve (rel. to CHOLMOD's)", rel_off);
   // the two-level preconditioner's coarse factor (slot 0; slot 1 copies its analysis and
   // flag with copy_analysis(), checked above)
   std::vector<char> is_anchor(std::size_t(M.L.rows()), 0);
@@ -462,7 +467,7 @@ static void test_block_smoother()
     const Eigen::SparseMatrix<double>& L = M.L;
     const Eigen::Index n = L.rows();
     const std::vector<std::size_t>& adj_ptr = M.adj_ptr;
-    const std::vector<std::size_t>& adj = M.adj;
+    const std::vector<EI::Neighbor_index>& adj = M.adj;
     const int block = 24;
     EI::Two_level_preconditioner tl;
     EI::Two_level_settings settings;

@@ -242,7 +242,7 @@ public:
       s.mean == Mean_envelope::SHOCK_FILTER
         ? internal::shock_structure_measure(geometry->neighborhood, D)
         : std::vector<double>();
-    if (!internal::decompose_signal<ConcurrencyTag>(geometry->neighborhood, geometry->cloud.local, L_envelope, f, D_shock, sign, s, scale,
+    if (!internal::decompose_signal<ConcurrencyTag>(geometry->neighborhood, geometry->cloud.local, std::move(L_envelope), f, D_shock, sign, s, scale,
                                     result, progress, 0.4, 1.0))
       return false;
 

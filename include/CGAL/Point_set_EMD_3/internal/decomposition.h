@@ -59,7 +59,7 @@ inline void find_extrema(const Neighborhood& nb, const Eigen::VectorXd& s,
   const std::size_t n = nb.size();
   for (std::size_t i = 0; i < n; ++i) {
     bool is_max = true, is_min = true;
-    const std::size_t* nbr = nb.neighbors(i);
+    const Neighbor_index* nbr = nb.neighbors(i);
     for (std::size_t a = 0; a < nb.k && (is_max || is_min); ++a) {
       const std::size_t j = nbr[a];
       const bool greater = s[Eigen::Index(i)] > s[Eigen::Index(j)] ||
@@ -116,7 +116,7 @@ inline std::vector<double> neighborhood_average(const Neighborhood& nb, std::vec
   for (std::size_t it = 0; it < passes; ++it) {
     for (std::size_t i = 0; i < values.size(); ++i) {
       double sum = values[i];
-      const std::size_t* nbr = nb.neighbors(i);
+      const Neighbor_index* nbr = nb.neighbors(i);
       for (std::size_t a = 0; a < nb.k; ++a)
         sum += values[nbr[a]];
       next[i] = sum / double(nb.k + 1);
@@ -192,13 +192,14 @@ struct Decomposition_result
 };
 
 /// Runs Algorithm 1 or 2. `L_envelope` is the Laplacian of the envelopes (the
-/// isotropic one for Algorithm 1, the feature-aware one of Eq. 17 for Algorithm 2).
+/// isotropic one for Algorithm 1, the feature-aware one of Eq. 17 for Algorithm 2); it is
+/// released once the solver has its copies, to lower the peak memory.
 /// `mu_scale` turns the scale-free μ into the weight of Eq. 18 (the mean |L_ii|).
 /// Returns false if cancelled. OpenBLAS runs with one thread meanwhile
 /// (`Single_threaded_blas_scope`, see blas_threads.h).
 template <typename ConcurrencyTag>
 bool decompose_signal(const Neighborhood& nb, const std::vector<Vec3>& points,
-                      const Eigen::SparseMatrix<double>& L_envelope,
+                      Eigen::SparseMatrix<double>&& L_envelope,
                              const std::vector<double>& f, const std::vector<double>& D,
                              const std::vector<double>& sign, const Decomposition_settings& settings,
                              double mu_scale, Decomposition_result& result, Progress& progress,
@@ -216,6 +217,7 @@ bool decompose_signal(const Neighborhood& nb, const std::vector<Vec3>& points,
   std::fprintf(stderr, "coarse size %ld of %ld; solver constructed in %.3f s\n", long(solver.coarse_size()), long(L_envelope.rows()),
                std::chrono::duration<double>(std::chrono::steady_clock::now() - trace_t0).count());
 #endif
+  Eigen::SparseMatrix<double>().swap(L_envelope); // the solver has its own copies
   const bool feature_aware = settings.algorithm == Decomposition_algorithm::FEATURE_PRESERVING_EMD;
   const double m = feature_aware ? settings.mu * mu_scale : 0.0;
   const bool shock = settings.mean == Mean_envelope::SHOCK_FILTER;

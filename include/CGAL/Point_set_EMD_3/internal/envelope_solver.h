@@ -579,7 +579,7 @@ public:
   /// `adj_ptr` (size n+1) / `adj`: the aggregation graph in CSR form.
   /// `points` (size n, or nullptr): coordinates for `linear_coarse_space`.
   bool build(const SpMat& L, const std::vector<std::size_t>& adj_ptr,
-             const std::vector<std::size_t>& adj, const Two_level_settings& settings,
+             const std::vector<Neighbor_index>& adj, const Two_level_settings& settings,
              const std::vector<Eigen::Vector3d>* points = nullptr)
   {
     m_settings = settings;
@@ -1046,7 +1046,7 @@ private:
   // aggregated points within `coarsening_hops` hops.  Tentative prolongation =
   // aggregate indicators, then smoothed by  I + ω L/|L_ii|  (ω = 2/3).
   SpMat aggregate_and_smooth(const SpMat& L, const std::vector<std::size_t>& adj_ptr,
-                             const std::vector<std::size_t>& adj,
+                             const std::vector<Neighbor_index>& adj,
                              const std::vector<Eigen::Vector3d>* points) const
   {
     const Eigen::Index n = L.rows();
@@ -1296,7 +1296,7 @@ public:
   /// With `points`, the solver also works internally on the points sorted along a
   /// Morton curve (`Locality_order`), which speeds up its sparse products; its results
   /// are in the caller's order.
-  Envelope_solver(const SpMat& L, const std::vector<std::size_t>& neighbors,
+  Envelope_solver(const SpMat& L, const std::vector<Neighbor_index>& neighbors,
                   const Envelope_solver_options& options = Envelope_solver_options(),
                   const std::vector<Eigen::Vector3d>* points = nullptr)
     : m_options(options), m_cholesky(options.ordering)
@@ -1470,7 +1470,7 @@ private:
     if(m2 > 0. && m_k > 0) {
       for(Eigen::Index i = 0; i < n; ++i) {
         if(!sys.is_anchor[std::size_t(i)]) continue;
-        const std::size_t* nb = m_neighbors.data() + std::size_t(i) * m_k;
+        const Neighbor_index* nb = m_neighbors.data() + std::size_t(i) * m_k;
         for(std::size_t t = 0; t < m_k; ++t) {
           const std::size_t j = nb[t];
           if(j >= std::size_t(n) || sys.is_anchor[j]) continue;
@@ -1799,7 +1799,7 @@ private:
   SpMat m_L, m_Aupper;  // in internal order
   Sp_row_matrix m_Lr; // row-major L for the (parallel) products; Lᵀ: transposed_csr(m_L)
   Two_level_preconditioner m_two_level;
-  std::vector<std::size_t> m_neighbors;
+  std::vector<Neighbor_index> m_neighbors;
   std::size_t m_k = 0;
   Envelope_solver_options m_options;
   Eigen::VectorXd m_diagA;
@@ -2080,11 +2080,12 @@ private:
       return;
     }
     // aggregation graph: the off-diagonal pattern of the rows of L (the kNN graph)
-    std::vector<std::size_t> ptr(std::size_t(n) + 1, 0), adj;
+    std::vector<std::size_t> ptr(std::size_t(n) + 1, 0);
+    std::vector<Neighbor_index> adj;
     adj.reserve(std::size_t(m_Lt.nonZeros()));
     for(Eigen::Index i = 0; i < n; ++i) {
       for(SpMat::InnerIterator it(m_Lt, i); it; ++it) // column i of Lᵀ: row i of L
-        if(it.row() != i) adj.push_back(std::size_t(it.row()));
+        if(it.row() != i) adj.push_back(Neighbor_index(it.row()));
       ptr[std::size_t(i) + 1] = adj.size();
     }
     m_two_level.reset(new Two_level_preconditioner());

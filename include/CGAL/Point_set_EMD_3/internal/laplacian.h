@@ -95,7 +95,7 @@ inline double voronoi_area_at(const Local_points& cloud, const Neighborhood& nb,
                               const std::vector<Local_frame>& frames, std::size_t i)
 {
   std::vector<Vec2> t(nb.k);
-  const std::size_t* nbr = nb.neighbors(i);
+  const Neighbor_index* nbr = nb.neighbors(i);
   for (std::size_t a = 0; a < nb.k; ++a)
     t[a] = tangent_coordinates(frames[i], cloud.local[nbr[a]] - cloud.local[i]);
   const double radius = std::sqrt(nb.squared_distances(i)[nb.k - 1]);
@@ -117,7 +117,7 @@ bool compute_voronoi_areas(const Local_points& cloud, const Neighborhood& nb,
 inline double local_structure_deviation(const Neighborhood& nb, const std::vector<double>& D,
                                         std::size_t i)
 {
-  const std::size_t* nbr = nb.neighbors(i);
+  const Neighbor_index* nbr = nb.neighbors(i);
   double mean = D[i];
   for (std::size_t a = 0; a < nb.k; ++a)
     mean += D[nbr[a]];
@@ -245,7 +245,7 @@ inline void apply_offset_gate(const Local_points& cloud, const Neighborhood& nb,
                               const Feature_weights& fw, std::size_t i, std::vector<double>& lg)
 {
   const std::size_t k = nb.k;
-  const std::size_t* nbr = nb.neighbors(i);
+  const Neighbor_index* nbr = nb.neighbors(i);
   thread_local std::vector<double> off, like_off;
   off.assign(k, 0.0);
   like_off.clear();
@@ -278,7 +278,7 @@ inline void laplacian_row_weights(const Local_points& cloud, const Neighborhood&
                                   const Feature_weights* fw = nullptr)
 {
   const std::size_t k = nb.k;
-  const std::size_t* nbr = nb.neighbors(i);
+  const Neighbor_index* nbr = nb.neighbors(i);
   const double* d2 = nb.squared_distances(i);
   w.resize(k);
   std::vector<Vec2> t(k);
@@ -354,7 +354,7 @@ bool assemble_laplacian(const Local_points& cloud, const Neighborhood& nb,
   double* values = L.valuePtr();
   std::vector<std::pair<std::size_t, double>> row(k + 1);
   for (std::size_t i = 0; i < n; ++i) {
-    const std::size_t* nbr = nb.neighbors(i);
+    const Neighbor_index* nbr = nb.neighbors(i);
     double diag = 0;
     std::size_t m = 0;
     for (std::size_t a = 0; a < k; ++a) {

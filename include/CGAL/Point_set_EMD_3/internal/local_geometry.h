@@ -34,7 +34,7 @@ struct Local_frame
 inline Eigen::Matrix3d neighborhood_covariance(const Local_points& cloud, const Neighborhood& nb,
                                                std::size_t i, std::size_t m, Vec3& centroid)
 {
-  const std::size_t* nbr = nb.neighbors(i);
+  const Neighbor_index* nbr = nb.neighbors(i);
   const std::size_t k = m > 0 ? std::min(m, nb.k) : nb.k;
   const Vec3& pi = cloud.local[i];
   centroid = Vec3::Zero(); // relative to p_i
@@ -92,7 +92,7 @@ double structure_measure_voted(const Neighborhood& nb, const NormalOf& normal_of
                                double theta)
 {
   Eigen::Matrix3d T = normal_of(i) * normal_of(i).transpose();
-  const std::size_t* nbr = nb.neighbors(i);
+  const Neighbor_index* nbr = nb.neighbors(i);
   const double* d2 = nb.squared_distances(i);
   for (std::size_t a = 0; a < nb.k; ++a) {
     const double mu = std::exp(-(d2[a] / theta) / theta);            // Eq. 14

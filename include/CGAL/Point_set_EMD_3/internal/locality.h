@@ -31,6 +31,11 @@ namespace internal {
 
 /// \cond SKIP_IN_MANUAL
 
+/// The index type of the flat neighbour lists (k per point): 32-bit, half the memory of
+/// `std::size_t` (the sparse matrices index with `int` anyway; check_point_set() keeps
+/// n (k + 1) below 2^31).
+typedef std::uint32_t Neighbor_index;
+
 /// A permutation of n points: `old_index(i)` is the caller's index of internal
 /// point i.  The default-constructed order is the identity (nothing is copied).
 class Locality_order
@@ -161,16 +166,16 @@ public:
   }
 
   /// Flat neighbour lists (k per point, caller's indices) in internal order and indices.
-  std::vector<std::size_t> neighbors_to_internal(const std::vector<std::size_t>& nb, std::size_t k) const
+  std::vector<Neighbor_index> neighbors_to_internal(const std::vector<Neighbor_index>& nb, std::size_t k) const
   {
     if(is_identity() || k == 0) return nb;
     const std::size_t n = m_old.size();
-    std::vector<std::size_t> out;
-    assign_on_huge_pages(out, nb.size(), std::size_t(0));
+    std::vector<Neighbor_index> out;
+    assign_on_huge_pages(out, nb.size(), Neighbor_index(0));
     for(std::size_t i = 0; i < n && (i + 1) * k <= nb.size(); ++i)
       for(std::size_t t = 0; t < k; ++t) {
         const std::size_t j = nb[m_old[i] * k + t];
-        out[i * k + t] = (j < n) ? m_new[j] : j;
+        out[i * k + t] = Neighbor_index((j < n) ? m_new[j] : j);
       }
     return out;
   }

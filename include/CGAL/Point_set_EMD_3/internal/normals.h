@@ -74,7 +74,7 @@ inline bool jet_normal_by_qr(const Local_points& cloud, const Neighborhood& nb,
 {
   typedef Eigen::Matrix<double, Eigen::Dynamic, 6> Design;
   const std::size_t k = nb.k, m = k + 1;
-  const std::size_t* nbr = nb.neighbors(i);
+  const Neighbor_index* nbr = nb.neighbors(i);
   const Vec3& pi = cloud.local[i];
   // world -> fitting frame: rows are the axes of decreasing variance (the two tangent
   // axes may be any orthonormal pair: the fitted jet does not depend on it)

@@ -10,6 +10,7 @@
 #include <CGAL/Point_set_EMD_3/exceptions.h>
 #include <CGAL/Point_set_EMD_3/internal/concurrency.h>
 #include <CGAL/Point_set_EMD_3/internal/huge_pages.h>
+#include <CGAL/Point_set_EMD_3/internal/locality.h>
 
 #include <CGAL/Kd_tree.h>
 #include <CGAL/Orthogonal_k_neighbor_search.h>
@@ -23,6 +24,8 @@
 
 #include <cmath>
 #include <cstddef>
+#include <cstdint>
+#include <limits>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -93,6 +96,13 @@ inline void check_point_set(const Local_points& cloud, unsigned int k)
        << " neighbours: at least k + 1 = " << (std::size_t(k) + 1) << " points are needed";
     throw Invalid_input(os.str());
   }
+  // The sparse matrices have int indices, with k + 1 entries per row.
+  if (double(cloud.size()) * double(k + 1) > double(std::numeric_limits<int>::max())) {
+    std::ostringstream os;
+    os << cloud.size() << " points with k = " << k
+       << " neighbours: n (k + 1) must stay below 2^31 in one set of solves";
+    throw Invalid_input(os.str());
+  }
   bool identical = true;
   for (const Vec3& q : cloud.local)
     if (q != cloud.local.front()) {
@@ -124,11 +134,11 @@ inline void check_point_set(const Local_points& cloud, unsigned int k)
 struct Neighborhood
 {
   std::size_t k = 0;
-  std::vector<std::size_t> index;   // n * k
+  std::vector<Neighbor_index> index;   // n * k
   std::vector<double> squared_distance; // n * k
 
   std::size_t size() const { return k == 0 ? 0 : index.size() / k; }
-  const std::size_t* neighbors(std::size_t i) const { return index.data() + i * k; }
+  const Neighbor_index* neighbors(std::size_t i) const { return index.data() + i * k; }
   const double* squared_distances(std::size_t i) const { return squared_distance.data() + i * k; }
 };
 
@@ -159,17 +169,17 @@ bool compute_neighborhood(const Local_points& cloud, unsigned int k, Neighborhoo
 
   const std::size_t n = cloud.size();
   nb.k = k;
-  assign_on_huge_pages(nb.index, n * k, std::size_t(0));
+  assign_on_huge_pages(nb.index, n * k, Neighbor_index(0));
   assign_on_huge_pages(nb.squared_distance, n * k, 0.0);
   return for_each_index_with_progress<ConcurrencyTag>(n, [&](std::size_t i) {
     Search search(tree, pts[i], k + 1, 0, true, distance);
-    std::size_t* out = nb.index.data() + i * k;
+    Neighbor_index* out = nb.index.data() + i * k;
     double* d2 = nb.squared_distance.data() + i * k;
     std::size_t m = 0;
     for (auto it = search.begin(); it != search.end() && m < k; ++it) {
       if (it->first == i)
         continue; // the query point itself
-      out[m] = it->first;
+      out[m] = Neighbor_index(it->first);
       d2[m] = it->second;
       ++m;
     }

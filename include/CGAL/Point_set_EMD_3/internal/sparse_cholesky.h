@@ -237,14 +237,20 @@ public:
     return *this;
   }
 
-  /// With CHOLMOD: every later `factorize()` also keeps a single-precision copy of the
-  /// factor, and `solve()` works on it (`Single_precision_supernodal_factor`): for
-  /// preconditioners, whose solves are read-bound.  No effect with the Eigen fallback.
+  /// With CHOLMOD: every later `factorize()` keeps a single-precision copy of the factor
+  /// and releases CHOLMOD's double-precision values; `solve()` works on the copy
+  /// (`Single_precision_supernodal_factor`): for preconditioners, whose solves are
+  /// read-bound.  Turned off after a factorisation, `solve()` works in double precision
+  /// again after the next `factorize()`.  No effect with the Eigen fallback.
   void set_single_precision_solves(bool on)
   {
     m_single_precision = on;
 #ifdef CGAL_POINT_SET_EMD_3_USE_CHOLMOD
-    if(!on) m_single.clear(); // solve() then uses the double-precision factor at once
+    if(!on) {
+      m_single.clear();
+      // the double-precision values were released: factorize() again before solving
+      if(m_double_released) m_factorized = false;
+    }
 #endif
   }
   bool single_precision_solves() const { return m_single_precision; }
@@ -327,6 +333,7 @@ public:
     m_factorized = false;
 #ifdef CGAL_POINT_SET_EMD_3_USE_CHOLMOD
     m_single.clear();
+    m_double_released = false;
 #endif
     if(!m_analyzed || A.rows() != m_n || A.cols() != m_n) {
       m_info = Eigen::InvalidInput;
@@ -344,8 +351,16 @@ public:
       m_info = Eigen::NumericalIssue;
       return false;
     }
-    if(m_single_precision)
-      m_single.assign(*m_factor); // left empty if the factor is not supernodal: solve() uses CHOLMOD
+    if(m_single_precision && m_single.assign(*m_factor)) {
+      // The solves read the copy only: CHOLMOD's values go (half the factor's memory
+      // at the peak of a decomposition), its symbolic factor stays for the next
+      // factorize().  Left as it is if the factor is not supernodal.
+      if(!cholmod_change_factor(CHOLMOD_PATTERN, 1, 1, 1, 1, m_factor, m_common.get())) {
+        m_info = Eigen::NumericalIssue;
+        return false;
+      }
+      m_double_released = true;
+    }
 #else
     m_ldlt->factorize(A);
     if(m_ldlt->info() != Eigen::Success) {
@@ -483,6 +498,7 @@ private:
     if(m_E != nullptr) cholmod_free_dense(&m_E, m_common.get());
     m_factor = nullptr; m_X = m_Y = m_E = nullptr;
     m_single.clear();
+    m_double_released = false;
   }
 #endif
 
@@ -510,6 +526,7 @@ private:
     std::swap(m_single_precision, o.m_single_precision);
 #ifdef CGAL_POINT_SET_EMD_3_USE_CHOLMOD
     std::swap(m_single, o.m_single);
+    std::swap(m_double_released, o.m_double_released);
     std::swap(m_common, o.m_common);
     std::swap(m_factor, o.m_factor);
     std::swap(m_X, o.m_X);
@@ -528,6 +545,7 @@ private:
   mutable Eigen::ComputationInfo m_info = Eigen::InvalidInput;
 #ifdef CGAL_POINT_SET_EMD_3_USE_CHOLMOD
   Single_precision_supernodal_factor m_single; // with m_single_precision, after factorize()
+  bool m_double_released = false; // m_factor holds only its symbolic part (m_single is the factor)
   // cholmod_common holds statistics and workspace that the solve updates: mutable.
   mutable std::unique_ptr<cholmod_common> m_common;
   cholmod_factor* m_factor = nullptr;
