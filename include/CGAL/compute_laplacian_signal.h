@@ -70,45 +70,54 @@ std::vector<Vec3> signal_normals(std::vector<Vec3> given, const Local_geometry& 
    2.3 s for the two CGAL calls.
 
    \tparam ConcurrencyTag `CGAL::Sequential_tag` or `CGAL::Parallel_tag`.
-   \tparam PointRange a model of `ConstRange`.
+   \tparam PointRange a model of `ConstRange`; the value type of its iterator is the key
+           type of the property maps.
 
    \param points the input points; they are not modified.
    \param k the number of nearest neighbours (at least 2).
-   \param np a sequence of named parameters among the ones listed below.
+   \param np a sequence of \ref bgl_namedparameters "Named Parameters" among the ones listed
+          below (`signal_map` is required).
 
    \cgalNamedParamsBegin
      \cgalParamNBegin{signal_map}
        \cgalParamDescription{the output: a property map receiving f of every point
                              (`CGAL::Point_set_EMD_3::parameters::signal_map()`)}
-       \cgalParamType{a model of `WritablePropertyMap` with value type `double`}
+       \cgalParamType{a model of `WritablePropertyMap` whose key type is the value type of the
+                      iterator of `PointRange` and whose value type is `double`}
        \cgalParamDefault{none: this parameter is required}
      \cgalParamNEnd
      \cgalParamNBegin{normal_map}
-       \cgalParamDescription{oriented normals of the points; they need not be unit vectors}
-       \cgalParamType{a model of `ReadablePropertyMap` whose value type is `geom_traits::Vector_3`}
+       \cgalParamDescription{a property map associating oriented normals to the elements of
+                             `points`; they need not be unit vectors}
+       \cgalParamType{a model of `ReadablePropertyMap` whose key type is the value type of the
+                      iterator of `PointRange` and whose value type is a vector type with `x()`,
+                      `y()` and `z()`, for example a CGAL kernel's `Vector_3`}
        \cgalParamDefault{estimated and oriented as described above}
      \cgalParamNEnd
      \cgalParamNBegin{alpha}
-       \cgalParamDescription{α of Eq. 4, as for `point_set_laplacian_matrix()`}
-       \cgalParamType{`double`, positive}
-       \cgalParamDefault{r² / 8, r the mean distance to the k-th neighbour}
+       \cgalParamDescription{α of Eq. 4, a squared length, as for `point_set_laplacian_matrix()`
+                             (`CGAL::Point_set_EMD_3::parameters::alpha()`)}
+       \cgalParamType{`double`, finite and positive}
+       \cgalParamDefault{r² / 8, with r the mean distance of the points to their k-th nearest
+                         neighbour}
      \cgalParamNEnd
      \cgalParamNBegin{point_map}
-       \cgalParamDescription{a property map associating points to the elements of `points`}
-       \cgalParamType{a model of `ReadablePropertyMap` whose value type is `geom_traits::Point_3`}
-       \cgalParamDefault{`CGAL::Identity_property_map<geom_traits::Point_3>`}
+       \cgalParamDescription{a property map associating points to the elements of the point range `points`}
+       \cgalParamType{a model of `ReadablePropertyMap` whose key type is the value type of the
+                      iterator of `PointRange` and whose value type is a point type with `x()`,
+                      `y()` and `z()`, for example a CGAL kernel's `Point_3`}
+       \cgalParamDefault{`CGAL::Identity_property_map` of the value type of `PointRange`}
+       \cgalParamExtra{The coordinates are converted to `double`; no geometric traits class is
+                       used (a `geom_traits` parameter is not read).}
      \cgalParamNEnd
      \cgalParamNBegin{callback}
-       \cgalParamDescription{called with the progress in [0, 1]; returning `false` cancels}
-       \cgalParamType{`std::function<bool(double)>`}
-       \cgalParamDefault{none}
-     \cgalParamNEnd
-     \cgalParamNBegin{geom_traits}
-       \cgalParamDescription{an instance of a geometric traits class; it determines the point
-                             type read through `point_map`. The computations themselves are made
-                             in double precision whatever the kernel.}
-       \cgalParamType{a model of `Kernel`}
-       \cgalParamDefault{a kernel deduced from the point type with `CGAL::Kernel_traits`}
+       \cgalParamDescription{a mechanism to get feedback on the advancement of the algorithm
+                             while it's running and to interrupt it if needed}
+       \cgalParamType{an instance of `std::function<bool(double)>`}
+       \cgalParamDefault{unused}
+       \cgalParamExtra{It is called, from the calling thread, with the advancement in [0, 1].
+                       If it returns `false`, the function stops and returns `false`; nothing is
+                       written.}
      \cgalParamNEnd
    \cgalNamedParamsEnd
 
@@ -116,9 +125,10 @@ std::vector<Vec3> signal_normals(std::vector<Vec3> given, const Local_geometry& 
    \throw CGAL::Point_set_EMD_3::Invalid_input as `point_set_laplacian_matrix()`, and for a
           zero or non-finite normal.
 */
-template <typename ConcurrencyTag, typename PointRange, typename NamedParameters>
+template <typename ConcurrencyTag, typename PointRange,
+          typename NamedParameters = parameters::Default_named_parameters>
 bool compute_laplacian_signal(const PointRange& points, unsigned int k,
-                              const NamedParameters& np)
+                              const NamedParameters& np = parameters::default_values())
 {
   CGAL_POINT_SET_EMD_3_CHECK_CONCURRENCY_TAG(ConcurrencyTag);
   namespace EMD = Point_set_EMD_3;

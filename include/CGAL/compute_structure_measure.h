@@ -40,46 +40,47 @@ namespace CGAL {
 
    \tparam ConcurrencyTag `CGAL::Sequential_tag` or `CGAL::Parallel_tag` (needs TBB);
            both give identical results.
-   \tparam PointRange a model of `ConstRange`; its value type is the key type of the
-           property maps.
+   \tparam PointRange a model of `ConstRange`; the value type of its iterator is the key
+           type of the property maps.
 
    \param points the input points; they are not modified.
    \param k the number of nearest neighbours (at least 2, and at most the number of
           points minus one).
-   \param np a sequence of named parameters among the ones listed below.
+   \param np a sequence of \ref bgl_namedparameters "Named Parameters" among the ones listed
+          below (`structure_measure_map` is required).
 
    \cgalNamedParamsBegin
      \cgalParamNBegin{structure_measure_map}
        \cgalParamDescription{the output: a property map receiving D of every point}
-       \cgalParamType{a model of `WritablePropertyMap` with the value type of `PointRange`
-                      as key type and `double` as value type}
+       \cgalParamType{a model of `WritablePropertyMap` whose key type is the value type of the
+                      iterator of `PointRange` and whose value type is `double`}
        \cgalParamDefault{none: this parameter is required
                          (`CGAL::Point_set_EMD_3::parameters::structure_measure_map()`)}
      \cgalParamNEnd
      \cgalParamNBegin{theta}
        \cgalParamDescription{the width θ of the Gaussian of Eq. 14, a length
                              (`CGAL::Point_set_EMD_3::parameters::theta()`)}
-       \cgalParamType{`double`, positive}
-       \cgalParamDefault{twice the mean nearest-neighbour distance (the paper uses
-                         1.5 to 3 times); larger values for noisier data}
+       \cgalParamType{`double`, finite and positive}
+       \cgalParamDefault{2 h, twice the mean nearest-neighbour distance h of the points (the
+                         paper uses 1.5 to 3 times); larger values for noisier data}
      \cgalParamNEnd
      \cgalParamNBegin{point_map}
-       \cgalParamDescription{a property map associating points to the elements of `points`}
-       \cgalParamType{a model of `ReadablePropertyMap` whose value type is `geom_traits::Point_3`}
-       \cgalParamDefault{`CGAL::Identity_property_map<geom_traits::Point_3>`}
+       \cgalParamDescription{a property map associating points to the elements of the point range `points`}
+       \cgalParamType{a model of `ReadablePropertyMap` whose key type is the value type of the
+                      iterator of `PointRange` and whose value type is a point type with `x()`,
+                      `y()` and `z()`, for example a CGAL kernel's `Point_3`}
+       \cgalParamDefault{`CGAL::Identity_property_map` of the value type of `PointRange`}
+       \cgalParamExtra{The coordinates are converted to `double`; no geometric traits class is
+                       used (a `geom_traits` parameter is not read).}
      \cgalParamNEnd
      \cgalParamNBegin{callback}
-       \cgalParamDescription{called with the progress in [0, 1]; returning `false`
-                             cancels the computation}
-       \cgalParamType{`std::function<bool(double)>`}
-       \cgalParamDefault{none}
-     \cgalParamNEnd
-     \cgalParamNBegin{geom_traits}
-       \cgalParamDescription{an instance of a geometric traits class; it determines the point
-                             type read through `point_map`. The computations themselves are made
-                             in double precision whatever the kernel.}
-       \cgalParamType{a model of `Kernel`}
-       \cgalParamDefault{a kernel deduced from the point type with `CGAL::Kernel_traits`}
+       \cgalParamDescription{a mechanism to get feedback on the advancement of the algorithm
+                             while it's running and to interrupt it if needed}
+       \cgalParamType{an instance of `std::function<bool(double)>`}
+       \cgalParamDefault{unused}
+       \cgalParamExtra{It is called, from the calling thread, with the advancement in [0, 1].
+                       If it returns `false`, the function stops and returns `false`; nothing is
+                       written.}
      \cgalParamNEnd
    \cgalNamedParamsEnd
 
@@ -88,9 +89,10 @@ namespace CGAL {
           range, fewer than k + 1 points, k < 2, a non-finite coordinate, identical or
           collinear points, or a non-positive θ.
 */
-template <typename ConcurrencyTag, typename PointRange, typename NamedParameters>
+template <typename ConcurrencyTag, typename PointRange,
+          typename NamedParameters = parameters::Default_named_parameters>
 bool compute_structure_measure(const PointRange& points, unsigned int k,
-                               const NamedParameters& np)
+                               const NamedParameters& np = parameters::default_values())
 {
   CGAL_POINT_SET_EMD_3_CHECK_CONCURRENCY_TAG(ConcurrencyTag);
   namespace EMD = Point_set_EMD_3;

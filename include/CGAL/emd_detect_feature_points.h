@@ -75,14 +75,68 @@ std::vector<std::size_t> extremum_counts(const Decomposition& decomposition)
    \param points the input points; they are not modified.
    \param k the number of nearest neighbours (at least 2).
    \param output receives the indices of the feature points.
-   \param np named parameters: `number_of_imfs`, `feature_threshold`,
-          `min_structure_measure`, and those of
-          `Point_set_EMD_3::Point_set_mode_decomposition::compute()`.
+   \param np an optional sequence of \ref bgl_namedparameters "Named Parameters" among the
+          ones listed below, and every other named parameter of
+          `Point_set_EMD_3::Point_set_mode_decomposition::compute()`, passed on to the
+          decomposition with the defaults given there: `normal_map`,
+          `decomposition_algorithm`, `mean_envelope`, `sd_threshold`,
+          `max_sifting_iterations`, `min_extrema`, `mu`, `gamma`,
+          `sign_smoothing_iterations`, `alpha`, `theta`, `solver_tolerance`,
+          `feature_aware_laplacian`, `use_given_normals`, `noise_level` and `tau` (checked,
+          but without effect: nothing is reconstructed).
+
+   \cgalNamedParamsBegin
+     \cgalParamNBegin{number_of_imfs}
+       \cgalParamDescription{the number d of IMFs to extract
+                             (`CGAL::Point_set_EMD_3::parameters::number_of_imfs()`)}
+       \cgalParamType{a whole number in [1, 1000]}
+       \cgalParamDefault{`10` (`3` in `Point_set_EMD_3::Point_set_mode_decomposition::compute()`)}
+     \cgalParamNEnd
+
+     \cgalParamNBegin{feature_threshold}
+       \cgalParamDescription{the number t of IMFs of which a point must be an extremum
+                             (`CGAL::Point_set_EMD_3::parameters::feature_threshold()`)}
+       \cgalParamType{a whole number in [1, d]}
+       \cgalParamDefault{`4`}
+       \cgalParamExtra{The default needs d >= 4: with fewer IMFs, give `feature_threshold`.
+                       If the decomposition stops early with d' < d IMFs, the threshold becomes
+                       ceil(t d' / d).}
+     \cgalParamNEnd
+
+     \cgalParamNBegin{min_structure_measure}
+       \cgalParamDescription{the least structure measure D (Eq. 16) of a feature point, D as
+                             `Point_set_EMD_3::Point_set_mode_decomposition::structure_measure()`
+                             returns it (`CGAL::Point_set_EMD_3::parameters::min_structure_measure()`)}
+       \cgalParamType{`double` in [0, 1]}
+       \cgalParamDefault{`0.05`}
+       \cgalParamExtra{0 turns the test off.}
+     \cgalParamNEnd
+
+     \cgalParamNBegin{point_map}
+       \cgalParamDescription{a property map associating points to the elements of the point range `points`}
+       \cgalParamType{a model of `ReadablePropertyMap` whose key type is the value type of the
+                      iterator of `PointRange` and whose value type is a point type with `x()`,
+                      `y()` and `z()`, for example a CGAL kernel's `Point_3`}
+       \cgalParamDefault{`CGAL::Identity_property_map` of the value type of `PointRange`}
+     \cgalParamNEnd
+
+     \cgalParamNBegin{callback}
+       \cgalParamDescription{a mechanism to get feedback on the advancement of the algorithm
+                             while it's running and to interrupt it if needed}
+       \cgalParamType{an instance of `std::function<bool(double)>`}
+       \cgalParamDefault{unused}
+       \cgalParamExtra{It is called, from the calling thread, with the advancement in [0, 1] of
+                       the decomposition. If it returns `false`, the function stops and returns
+                       `false`, and nothing is written to `output`.}
+     \cgalParamNEnd
+   \cgalNamedParamsEnd
 
    \return `true` on completion, `false` if the callback cancelled (then nothing was
            written to `output`).
    \throw Point_set_EMD_3::Invalid_input as the decomposition, for t = 0 or t > d, and
           for `min_structure_measure` outside [0, 1].
+   \throw Point_set_EMD_3::Numerical_failure as the decomposition: if an envelope solve
+          fails; nothing is then written to `output`.
 */
 template <typename ConcurrencyTag, typename PointRange, typename OutputIterator,
           typename NamedParameters = parameters::Default_named_parameters>

@@ -32,24 +32,69 @@ namespace CGAL {
    `reconstruct()`: the decomposition and the factorisation are then made only once.
 
    \tparam ConcurrencyTag `CGAL::Sequential_tag` or `CGAL::Parallel_tag`.
-   \tparam PointRange a model of `Range`.
+   \tparam PointRange a model of `Range`; the value type of its iterator is the key type
+           of the property maps.
 
    \param points the points, relocated in place.
    \param k the number of nearest neighbours (at least 2).
-   \param np named parameters: `scaling_coefficients` (required, a
-          `std::vector<double>` of φ_1 ... φ_d, finite), `number_of_imfs` (default:
-          the number of coefficients; coefficients missing for extracted IMFs count as
-          1), and those of `Point_set_EMD_3::Point_set_mode_decomposition::compute()`
-          (`point_map`, writable here, `normal_map`, `callback`,
-          `decomposition_algorithm`, ...).
+   \param np a sequence of \ref bgl_namedparameters "Named Parameters" among the ones
+          listed below (`scaling_coefficients` is required), and every other named
+          parameter of `Point_set_EMD_3::Point_set_mode_decomposition::compute()`
+          (`normal_map`, `decomposition_algorithm`, `mean_envelope`, `sd_threshold`,
+          `max_sifting_iterations`, `min_extrema`, `mu`, `gamma`,
+          `sign_smoothing_iterations`, `tau`, `alpha`, `theta`, `solver_tolerance`,
+          `feature_aware_laplacian`, `use_given_normals`, `noise_level`), passed on to the
+          decomposition with the defaults given there.
+
+   \cgalNamedParamsBegin
+     \cgalParamNBegin{scaling_coefficients}
+       \cgalParamDescription{the coefficients φ_1 ... φ_d of Eq. 23
+                             (`CGAL::Point_set_EMD_3::parameters::scaling_coefficients()`)}
+       \cgalParamType{`std::vector<double>`, not empty, every value finite}
+       \cgalParamDefault{none: this parameter is required}
+       \cgalParamExtra{Coefficients missing for extracted IMFs count as 1; coefficients beyond
+                       the IMFs extracted are ignored.}
+     \cgalParamNEnd
+
+     \cgalParamNBegin{number_of_imfs}
+       \cgalParamDescription{the number d of IMFs to extract
+                             (`CGAL::Point_set_EMD_3::parameters::number_of_imfs()`)}
+       \cgalParamType{a whole number in [1, 1000]}
+       \cgalParamDefault{the number of coefficients in `scaling_coefficients`}
+     \cgalParamNEnd
+
+     \cgalParamNBegin{point_map}
+       \cgalParamDescription{a property map associating points to the elements of the point range `points`}
+       \cgalParamType{a model of `ReadWritePropertyMap` whose key type is the value type of the
+                      iterator of `PointRange` and whose value type is a point type with `x()`,
+                      `y()` and `z()` and a constructor from three `double`, for example a CGAL
+                      kernel's `Point_3`}
+       \cgalParamDefault{`CGAL::Identity_property_map` of the value type of `PointRange`}
+     \cgalParamNEnd
+
+     \cgalParamNBegin{callback}
+       \cgalParamDescription{a mechanism to get feedback on the advancement of the algorithm
+                             while it's running and to interrupt it if needed}
+       \cgalParamType{an instance of `std::function<bool(double)>`}
+       \cgalParamDefault{unused}
+       \cgalParamExtra{It is called, from the calling thread, with the advancement in [0, 1]
+                       (the decomposition takes the first 80 %). If it returns `false`, the
+                       function stops and returns `false`, and the points are unchanged.}
+     \cgalParamNEnd
+   \cgalNamedParamsEnd
 
    \return `true` on completion, `false` if the callback cancelled; then the points are
            unchanged.
-   \throw Point_set_EMD_3::Invalid_input before anything is written (also for an empty
-          or non-finite set of coefficients).
+   \throw Point_set_EMD_3::Invalid_input before anything is written, as the decomposition
+          does, and for an empty or non-finite set of coefficients.
+   \throw Point_set_EMD_3::Numerical_failure if a solver of the decomposition or of the
+          reconstruction fails or a reconstructed position is not finite; the points are
+          then unchanged.
 */
-template <typename ConcurrencyTag, typename PointRange, typename NamedParameters>
-bool emd_enhance_point_set(PointRange& points, unsigned int k, const NamedParameters& np)
+template <typename ConcurrencyTag, typename PointRange,
+          typename NamedParameters = parameters::Default_named_parameters>
+bool emd_enhance_point_set(PointRange& points, unsigned int k,
+                           const NamedParameters& np = parameters::default_values())
 {
   CGAL_POINT_SET_EMD_3_CHECK_CONCURRENCY_TAG(ConcurrencyTag);
   namespace EMD = Point_set_EMD_3;

@@ -34,7 +34,7 @@ namespace CGAL {
    Defaults that depart from the paper's, for denoising (measured with
    `benchmark/denoising_quality` on eight shapes with exact distances, Gaussian
    noise σ = 0.5-3 h, k = 15-30, against CGAL's jet, bilateral and WLOP smoothing
-   and MeshLab's RIMLS; benchmark/README.md):
+   and MeshLab's RIMLS; benchmark/README.md, "Denoising quality (`denoising_quality`)"):
    - `feature_aware_laplacian` = `true` with Algorithm 2: the signal and the
      reconstruction use an operator that cuts across sharp edges and thin sheets,
      with normals that do not average across edges (see
@@ -65,26 +65,125 @@ namespace CGAL {
    offset gate keeps them apart, which it cannot once σ approaches a third of the
    thickness (a 3 h plate at σ = h: 1.25 h RMS without normals, 0.30 h with jet
    normals oriented by the true side, as a scanner's viewpoints orient them;
-   jet smoothing 0.78 h; benchmark/README.md).
+   jet smoothing 0.78 h; benchmark/README.md, "Oriented normals and thin sheets").
 
    \tparam ConcurrencyTag `CGAL::Sequential_tag` or `CGAL::Parallel_tag`.
-   \tparam PointRange a model of `Range`; its value type is the key type of the maps.
+   \tparam PointRange a model of `Range`; the value type of its iterator is the key type
+           of the property maps.
 
    \param points the points, relocated in place.
    \param k the number of nearest neighbours (at least 2).
-   \param np named parameters: those of
-          `Point_set_EMD_3::Point_set_mode_decomposition::compute()`
-          (`point_map`, which must be writable here, `normal_map`, `callback`,
-          `number_of_imfs` = 3 by default, `decomposition_algorithm`, `mu`,
-          `gamma` = 3 by default, `tau` = 0.25 by default, `alpha`, `theta`,
-          `feature_aware_laplacian` = `true` by default, `noise_level`,
-          `use_given_normals`, ...) and
-          `number_of_passes` (default 3, at least 1).
+   \param np an optional sequence of \ref bgl_namedparameters "Named Parameters" among the
+          ones listed below, and every other named parameter of
+          `Point_set_EMD_3::Point_set_mode_decomposition::compute()`, passed on to the
+          decomposition of every pass with the defaults given there: `mean_envelope`,
+          `sd_threshold`, `max_sifting_iterations`, `min_extrema`, `mu`,
+          `sign_smoothing_iterations`, `solver_tolerance`, `use_given_normals`, `alpha` and
+          `theta` (when not given, α and θ are derived anew from the points of each pass).
+
+   \cgalNamedParamsBegin
+     \cgalParamNBegin{point_map}
+       \cgalParamDescription{a property map associating points to the elements of the point range `points`}
+       \cgalParamType{a model of `ReadWritePropertyMap` whose key type is the value type of the
+                      iterator of `PointRange` and whose value type is a point type with `x()`,
+                      `y()` and `z()` and a constructor from three `double`, for example a CGAL
+                      kernel's `Point_3`}
+       \cgalParamDefault{`CGAL::Identity_property_map` of the value type of `PointRange`}
+       \cgalParamExtra{The points are read once and written once, at the end.}
+     \cgalParamNEnd
+
+     \cgalParamNBegin{normal_map}
+       \cgalParamDescription{a property map associating oriented normals to the elements of
+                             `points`; they are read once and serve every pass}
+       \cgalParamType{a model of `ReadablePropertyMap` whose key type is the value type of the
+                      iterator of `PointRange` and whose value type is a vector type with `x()`,
+                      `y()` and `z()`, for example a CGAL kernel's `Vector_3`}
+       \cgalParamDefault{estimated and oriented on every pass from that pass's points, as in
+                         `Point_set_EMD_3::Point_set_mode_decomposition::compute()`}
+       \cgalParamExtra{With the feature-aware operator they only orient the normals it
+                       estimates, unless `use_given_normals` is `true`; without it they are
+                       used as they are on every pass.}
+     \cgalParamNEnd
+
+     \cgalParamNBegin{callback}
+       \cgalParamDescription{a mechanism to get feedback on the advancement of the algorithm
+                             while it's running and to interrupt it if needed}
+       \cgalParamType{an instance of `std::function<bool(double)>`}
+       \cgalParamDefault{unused}
+       \cgalParamExtra{It is called, from the calling thread, with the advancement in [0, 1]
+                       over all the passes. If it returns `false`, the function stops and
+                       returns `false`, and the points are unchanged.}
+     \cgalParamNEnd
+
+     \cgalParamNBegin{number_of_passes}
+       \cgalParamDescription{the number of times the whole denoising is run, each pass on the
+                             output of the previous one
+                             (`CGAL::Point_set_EMD_3::parameters::number_of_passes()`)}
+       \cgalParamType{a whole number in [1, 100]}
+       \cgalParamDefault{`3`}
+     \cgalParamNEnd
+
+     \cgalParamNBegin{number_of_imfs}
+       \cgalParamDescription{the number d of IMFs of each decomposition; the points are
+                             reconstructed from the residue r_d
+                             (`CGAL::Point_set_EMD_3::parameters::number_of_imfs()`)}
+       \cgalParamType{a whole number in [1, 1000]}
+       \cgalParamDefault{`3`}
+     \cgalParamNEnd
+
+     \cgalParamNBegin{decomposition_algorithm}
+       \cgalParamDescription{Algorithm 1 or Algorithm 2 of the paper
+                             (`CGAL::Point_set_EMD_3::parameters::decomposition_algorithm()`)}
+       \cgalParamType{`CGAL::Point_set_EMD_3::Decomposition_algorithm`}
+       \cgalParamDefault{`Decomposition_algorithm::FEATURE_PRESERVING_EMD` (Algorithm 2)}
+     \cgalParamNEnd
+
+     \cgalParamNBegin{feature_aware_laplacian}
+       \cgalParamDescription{if `true`, the signal and the reconstruction use the feature-aware
+                             operator of `Point_set_EMD_3::Point_set_mode_decomposition::compute()`
+                             (`CGAL::Point_set_EMD_3::parameters::feature_aware_laplacian()`)}
+       \cgalParamType{Boolean}
+       \cgalParamDefault{`true` (`false` in `Point_set_EMD_3::Point_set_mode_decomposition::compute()`)}
+       \cgalParamExtra{Algorithm 2 only: with Algorithm 1 the operator is off whatever the value.}
+     \cgalParamNEnd
+
+     \cgalParamNBegin{tau}
+       \cgalParamDescription{the weight τ of Eq. 11, relative to the mean |L_ii| of the signal's
+                             Laplacian (`CGAL::Point_set_EMD_3::parameters::tau()`)}
+       \cgalParamType{`double`, finite and positive}
+       \cgalParamDefault{`0.25` with the feature-aware operator (Algorithm 2 and
+                         `feature_aware_laplacian` = `true`, the defaults); `0.5` without it
+                         (Algorithm 1, or Algorithm 2 with `feature_aware_laplacian` = `false`)}
+     \cgalParamNEnd
+
+     \cgalParamNBegin{gamma}
+       \cgalParamDescription{the sharpness γ of the shock filter (Eq. 21)
+                             (`CGAL::Point_set_EMD_3::parameters::gamma()`)}
+       \cgalParamType{`double`, finite and positive}
+       \cgalParamDefault{`3` (`6` in `Point_set_EMD_3::Point_set_mode_decomposition::compute()`)}
+       \cgalParamExtra{Used only with `Point_set_EMD_3::Mean_envelope::SHOCK_FILTER`, the default
+                       mean envelope of Algorithm 2.}
+     \cgalParamNEnd
+
+     \cgalParamNBegin{noise_level}
+       \cgalParamDescription{σ of the feature-aware operator's offset gate, a length
+                             (`CGAL::Point_set_EMD_3::parameters::noise_level()`)}
+       \cgalParamType{`double`, finite and positive}
+       \cgalParamDefault{estimated on the first pass as
+                         `Point_set_EMD_3::Point_set_mode_decomposition::compute()` estimates it
+                         (see `Point_set_EMD_3::Point_set_mode_decomposition::noise_level()`),
+                         and kept for the later passes}
+       \cgalParamExtra{Used only with the feature-aware operator.}
+     \cgalParamNEnd
+   \cgalNamedParamsEnd
 
    \return `true` on completion, `false` if the callback cancelled; then the points are
            unchanged.
    \throw Point_set_EMD_3::Invalid_input before anything is written, as the
-          decomposition does; on any exception the points are unchanged.
+          decomposition does (also for a named parameter outside the range given above).
+   \throw Point_set_EMD_3::Numerical_failure if a solver of the decomposition or of the
+          reconstruction fails or a reconstructed position is not finite. On either
+          exception the points are unchanged.
 */
 template <typename ConcurrencyTag, typename PointRange,
           typename NamedParameters = parameters::Default_named_parameters>

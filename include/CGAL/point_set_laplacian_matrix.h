@@ -71,42 +71,47 @@ std::vector<double> read_structure_measure(const PointRange& points, DMap d_map)
    1/(4πα²) therefore cancels; α only shapes the weights.
 
    \tparam ConcurrencyTag `CGAL::Sequential_tag` or `CGAL::Parallel_tag`.
-   \tparam PointRange a model of `ConstRange`.
+   \tparam PointRange a model of `ConstRange`; the value type of its iterator is the key
+           type of the property maps.
 
    \param points the input points; they are not modified.
    \param k the number of nearest neighbours (at least 2).
-   \param np a sequence of named parameters among the ones listed below.
+   \param np an optional sequence of \ref bgl_namedparameters "Named Parameters" among the
+          ones listed below.
 
    \cgalNamedParamsBegin
      \cgalParamNBegin{alpha}
        \cgalParamDescription{α of Eq. 4, a squared length (`CGAL::Point_set_EMD_3::parameters::alpha()`)}
-       \cgalParamType{`double`, positive}
-       \cgalParamDefault{r² / 8, with r the mean distance to the k-th neighbour, so that
-                         the Gaussian falls to e⁻² at the edge of the neighbourhood}
+       \cgalParamType{`double`, finite and positive}
+       \cgalParamDefault{r² / 8, with r the mean distance of the points to their k-th nearest
+                         neighbour, so that the Gaussian falls to e⁻² at the edge of the
+                         neighbourhood}
      \cgalParamNEnd
      \cgalParamNBegin{structure_measure_map}
        \cgalParamDescription{if given, D is read from it (values in [0, 1], for example from
                              `compute_structure_measure()`) and the feature-aware weights of
                              Eq. 17 are used}
-       \cgalParamType{a model of `ReadablePropertyMap` with value type `double`}
+       \cgalParamType{a model of `ReadablePropertyMap` whose key type is the value type of the
+                      iterator of `PointRange` and whose value type is `double`}
        \cgalParamDefault{none: the isotropic Laplacian of Eq. 4 and 8}
      \cgalParamNEnd
      \cgalParamNBegin{point_map}
-       \cgalParamDescription{a property map associating points to the elements of `points`}
-       \cgalParamType{a model of `ReadablePropertyMap` whose value type is `geom_traits::Point_3`}
-       \cgalParamDefault{`CGAL::Identity_property_map<geom_traits::Point_3>`}
+       \cgalParamDescription{a property map associating points to the elements of the point range `points`}
+       \cgalParamType{a model of `ReadablePropertyMap` whose key type is the value type of the
+                      iterator of `PointRange` and whose value type is a point type with `x()`,
+                      `y()` and `z()`, for example a CGAL kernel's `Point_3`}
+       \cgalParamDefault{`CGAL::Identity_property_map` of the value type of `PointRange`}
+       \cgalParamExtra{The coordinates are converted to `double`; no geometric traits class is
+                       used (a `geom_traits` parameter is not read).}
      \cgalParamNEnd
      \cgalParamNBegin{callback}
-       \cgalParamDescription{called with the progress in [0, 1]; returning `false` cancels}
-       \cgalParamType{`std::function<bool(double)>`}
-       \cgalParamDefault{none}
-     \cgalParamNEnd
-     \cgalParamNBegin{geom_traits}
-       \cgalParamDescription{an instance of a geometric traits class; it determines the point
-                             type read through `point_map`. The computations themselves are made
-                             in double precision whatever the kernel.}
-       \cgalParamType{a model of `Kernel`}
-       \cgalParamDefault{a kernel deduced from the point type with `CGAL::Kernel_traits`}
+       \cgalParamDescription{a mechanism to get feedback on the advancement of the algorithm
+                             while it's running and to interrupt it if needed}
+       \cgalParamType{an instance of `std::function<bool(double)>`}
+       \cgalParamDefault{unused}
+       \cgalParamExtra{It is called, from the calling thread, with the advancement in [0, 1].
+                       If it returns `false`, the function stops and returns an empty (0 × 0)
+                       matrix.}
      \cgalParamNEnd
    \cgalNamedParamsEnd
 

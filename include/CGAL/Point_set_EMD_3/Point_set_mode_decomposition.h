@@ -51,9 +51,10 @@ namespace Point_set_EMD_3 {
      SD (Eq. 10) falls below `sd_threshold`; or Algorithm 2
      (`Decomposition_algorithm::FEATURE_PRESERVING_EMD`, the default): envelopes with the
      feature-aware Laplacian (Eq. 17) and the weighted form of Eq. 18-19, mean envelope by
-     the shock filter (Eq. 20-22), no sifting. The shock filter uses D averaged over
-     the neighbourhood and with its noise floor removed (see
-     `internal::shock_structure_measure()`; a departure from Eq. 20).
+     the shock filter (Eq. 20-22), no sifting. The shock filter uses D averaged twice
+     over each point and its k neighbours, minus its noise floor (1.5 times the median
+     of the averaged D, at most 0.9), rescaled to [0, 1] and clamped at 0: a departure
+     from Eq. 20, which uses D of Eq. 16 directly.
 
    Extrema are taken over the k-neighbourhood with ties broken by index, so a plateau
    never makes a point both a maximum and a minimum. Decomposition stops early, with
@@ -99,49 +100,224 @@ public:
   Point_set_mode_decomposition() = default;
 
   /**
-     Decomposes the signal of `points` (which are not modified).
+     Decomposes the signal of `points` (which are not modified). The object changes
+     only when the decomposition completes: if the callback cancels or an exception is
+     thrown, it keeps the decomposition it had.
 
-     \param points a model of `ConstRange`.
-     \param k the number of nearest neighbours (at least 2).
-     \param np named parameters: `point_map`, `normal_map` (oriented normals; estimated
-     by jet fitting and oriented by a minimum spanning tree when absent), `callback`,
-     `geom_traits`, and the package parameters `number_of_imfs` (default 3),
-     `decomposition_algorithm` (default `FEATURE_PRESERVING_EMD`), `mean_envelope`
-     (default `SHOCK_FILTER` for Algorithm 2, `AVERAGE` for Algorithm 1),
-     `sd_threshold` (default 0.2), `max_sifting_iterations` (default 10),
-     `min_extrema` (default 4), `mu` (default 0.1), `gamma` (default 6),
-     `sign_smoothing_iterations` (default 10: passes of neighbourhood averaging of f
-     before sign(n·δ) is taken in Eq. 20), `tau` (default 0.1, relative to the mean
-     |L_ii|; the paper's 0.01 refers to its own, unnormalised L: with ours, 0.01 lets
-     the points drift by about 2 h at low frequency on a noisy cube, 0.1 by 0.6 h),
-     `alpha` and `theta` (defaults as in `CGAL::point_set_laplacian_matrix()` and
-     `CGAL::compute_structure_measure()`), `solver_tolerance` (default 1e-6: relative
-     residual of the iterative envelope solves; measured against the exact direct solve,
-     a relative 2-norm difference of about 1e-6 to 1.5e-5, documented bound 1e-4 and
-     tested; 1e-8 gives about 1e-8 and costs about 30 % more envelope iterations). The
-     envelope errors of one level enter the signal of the next: against solves to
-     1e-10, the default gave on a cloud of 16805 points with 10 IMFs IMFs within a
-     relative 2-norm difference of 7e-6 (the first) to 4.6e-4, the residue within
-     1.9e-5 and the points reconstructed from it within 3.4e-5 h (tested on a noisy cube
-     with 6 IMFs); 1e-5 gave up to 1.3e-2, 9.6e-4 and 2.8e-3 h, and 1e-4 changed the
-     late IMFs completely.
-
-     `feature_aware_laplacian` (default `false` here, `true` in `emd_smooth_point_set()`;
-     Algorithm 2 only) replaces, for the signal and the reconstruction, the operator of
-     the paper by one that cuts across sharp edges and thin sheets: normals that do not
-     average across edges (estimated over 60 neighbours, oriented like the user's
-     `normal_map` if given; with `use_given_normals` = `true`, default `false`, the
-     given normals are used as they are), D (Eq. 13-16) voted with them, the
+     With `feature_aware_laplacian` = `true` (Algorithm 2 only), the signal and the
+     reconstruction use, instead of the operator of the paper, one that cuts across
+     sharp edges and thin sheets: normals that do not average across edges (estimated
+     over max(k, 60) neighbours, oriented like the user's `normal_map` if given, or taken as
+     given with `use_given_normals` = `true`), D (Eq. 13-16) voted with them, the
      Laplacian of Eq. 8 times a factor that cuts neighbours of another normal and
-     neighbours more than 2σ off the point's tangent plane, and a reconstruction
-     along the normals only, L U = (f' - f) N, followed by a projection of points
-     left on the wrong side of a neighbouring face.
-     The envelopes keep L_D of Eq. 17. σ is `noise_level` (a length), by default
-     estimated from the points (`noise_level()`). Each departure and the number behind
-     it: the user manual, "Choices the paper leaves open", and benchmark/README.md.
+     neighbours more than 2σ off the point's tangent plane (σ: `noise_level`), and a
+     reconstruction along the normals only, L U = (f' - f) N, followed by a projection
+     of points left on the wrong side of a neighbouring face. The envelopes keep L_D of
+     Eq. 17. Each departure and the number behind it: the user manual, "Choices the
+     paper leaves open", and benchmark/README.md, "Denoising quality
+     (`denoising_quality`)".
+
+     \tparam PointRange a model of `ConstRange`; the value type of its iterator is the
+             key type of the property maps.
+
+     \param points the input points.
+     \param k the number of nearest neighbours (at least 2).
+     \param np an optional sequence of \ref bgl_namedparameters "Named Parameters" among
+            the ones listed below.
+
+     \cgalNamedParamsBegin
+       \cgalParamNBegin{point_map}
+         \cgalParamDescription{a property map associating points to the elements of the point range `points`}
+         \cgalParamType{a model of `ReadablePropertyMap` whose key type is the value type of the
+                        iterator of `PointRange` and whose value type is a point type with `x()`,
+                        `y()` and `z()`, for example a CGAL kernel's `Point_3`}
+         \cgalParamDefault{`CGAL::Identity_property_map` of the value type of `PointRange`}
+         \cgalParamExtra{The coordinates are converted to `double`; no geometric traits class is
+                         used (a `geom_traits` parameter is not read).}
+       \cgalParamNEnd
+
+       \cgalParamNBegin{normal_map}
+         \cgalParamDescription{a property map associating oriented normals to the elements of
+                               `points`: the normals n of the signal f = n · δ (Eq. 2) and of
+                               the reconstruction}
+         \cgalParamType{a model of `ReadablePropertyMap` whose key type is the value type of the
+                        iterator of `PointRange` and whose value type is a vector type with `x()`,
+                        `y()` and `z()`, for example a CGAL kernel's `Vector_3`}
+         \cgalParamDefault{estimated as `CGAL::jet_estimate_normals()` followed by
+                           `CGAL::mst_orient_normals()` with the same `k` compute them (see
+                           `CGAL::compute_laplacian_signal()`)}
+         \cgalParamExtra{The normals need not be unit vectors; a zero or non-finite one is an
+                         `Invalid_input`. With the feature-aware operator (`feature_aware_laplacian`)
+                         they only orient the normals that the operator estimates, unless
+                         `use_given_normals` is `true`.}
+       \cgalParamNEnd
+
+       \cgalParamNBegin{callback}
+         \cgalParamDescription{a mechanism to get feedback on the advancement of the algorithm
+                               while it's running and to interrupt it if needed}
+         \cgalParamType{an instance of `std::function<bool(double)>`}
+         \cgalParamDefault{unused}
+         \cgalParamExtra{It is called, from the calling thread, with the advancement in [0, 1],
+                         which never decreases. If it returns `false`, the computation stops,
+                         `compute()` returns `false` and the object is unchanged.}
+       \cgalParamNEnd
+
+       \cgalParamNBegin{number_of_imfs}
+         \cgalParamDescription{the number d of IMFs to extract
+                               (`CGAL::Point_set_EMD_3::parameters::number_of_imfs()`)}
+         \cgalParamType{a whole number in [1, 1000]}
+         \cgalParamDefault{`3`}
+         \cgalParamExtra{Fewer are extracted when a level has fewer than `min_extrema` extrema, or
+                         no maximum or no minimum: see `number_of_imfs()`.}
+       \cgalParamNEnd
+
+       \cgalParamNBegin{decomposition_algorithm}
+         \cgalParamDescription{Algorithm 1 or Algorithm 2 of the paper
+                               (`CGAL::Point_set_EMD_3::parameters::decomposition_algorithm()`)}
+         \cgalParamType{`CGAL::Point_set_EMD_3::Decomposition_algorithm`}
+         \cgalParamDefault{`Decomposition_algorithm::FEATURE_PRESERVING_EMD` (Algorithm 2)}
+       \cgalParamNEnd
+
+       \cgalParamNBegin{mean_envelope}
+         \cgalParamDescription{how the mean envelope is formed from the upper and lower envelopes
+                               (`CGAL::Point_set_EMD_3::parameters::mean_envelope()`)}
+         \cgalParamType{`CGAL::Point_set_EMD_3::Mean_envelope`}
+         \cgalParamDefault{`Mean_envelope::SHOCK_FILTER` with Algorithm 2,
+                           `Mean_envelope::AVERAGE` with Algorithm 1}
+       \cgalParamNEnd
+
+       \cgalParamNBegin{sd_threshold}
+         \cgalParamDescription{the sifting of an IMF stops when SD (Eq. 10) falls below this value
+                               (`CGAL::Point_set_EMD_3::parameters::sd_threshold()`)}
+         \cgalParamType{`double`, finite and positive}
+         \cgalParamDefault{`0.2`}
+         \cgalParamExtra{Algorithm 1 only (Algorithm 2 does not sift).}
+       \cgalParamNEnd
+
+       \cgalParamNBegin{max_sifting_iterations}
+         \cgalParamDescription{the largest number of sifting iterations per IMF
+                               (`CGAL::Point_set_EMD_3::parameters::max_sifting_iterations()`)}
+         \cgalParamType{a whole number in [1, 1000]}
+         \cgalParamDefault{`10`}
+         \cgalParamExtra{Algorithm 1 only.}
+       \cgalParamNEnd
+
+       \cgalParamNBegin{min_extrema}
+         \cgalParamDescription{the decomposition stops when a level has fewer extrema (maxima and
+                               minima together) than this
+                               (`CGAL::Point_set_EMD_3::parameters::min_extrema()`)}
+         \cgalParamType{a whole number, at least 2}
+         \cgalParamDefault{`4`}
+       \cgalParamNEnd
+
+       \cgalParamNBegin{mu}
+         \cgalParamDescription{the weight μ of Eq. 18, relative to the mean |L_ii| of the
+                               signal's Laplacian, so that it does not depend on the unit of
+                               length (`CGAL::Point_set_EMD_3::parameters::mu()`)}
+         \cgalParamType{`double`, finite and non-negative}
+         \cgalParamDefault{`0.1`}
+         \cgalParamExtra{Algorithm 2 only: the envelopes of Algorithm 1 (Eq. 9) have hard
+                         anchors alone.}
+       \cgalParamNEnd
+
+       \cgalParamNBegin{gamma}
+         \cgalParamDescription{the sharpness γ of the shock filter (Eq. 21)
+                               (`CGAL::Point_set_EMD_3::parameters::gamma()`)}
+         \cgalParamType{`double`, finite and positive}
+         \cgalParamDefault{`6`}
+         \cgalParamExtra{Used only with `Mean_envelope::SHOCK_FILTER`.}
+       \cgalParamNEnd
+
+       \cgalParamNBegin{sign_smoothing_iterations}
+         \cgalParamDescription{the number of passes of neighbourhood averaging of f before
+                               sign(n·δ) is taken in Eq. 20
+                               (`CGAL::Point_set_EMD_3::parameters::sign_smoothing_iterations()`)}
+         \cgalParamType{a whole number in [0, 1000]}
+         \cgalParamDefault{`10`}
+         \cgalParamExtra{Used only with `Mean_envelope::SHOCK_FILTER`.}
+       \cgalParamNEnd
+
+       \cgalParamNBegin{tau}
+         \cgalParamDescription{the weight τ of Eq. 11, used by `reconstruct()`, relative to the
+                               mean |L_ii| of the signal's Laplacian
+                               (`CGAL::Point_set_EMD_3::parameters::tau()`)}
+         \cgalParamType{`double`, finite and positive}
+         \cgalParamDefault{`0.1`}
+         \cgalParamExtra{The paper's 0.01 refers to its own, unnormalised L: with ours, 0.01 lets
+                         the points drift by about 2 h at low frequency on a noisy cube, 0.1 by
+                         0.6 h.}
+       \cgalParamNEnd
+
+       \cgalParamNBegin{alpha}
+         \cgalParamDescription{α of Eq. 4, a squared length, as for
+                               `CGAL::point_set_laplacian_matrix()`
+                               (`CGAL::Point_set_EMD_3::parameters::alpha()`)}
+         \cgalParamType{`double`, finite and positive}
+         \cgalParamDefault{r² / 8, with r the mean distance of the points to their k-th
+                           nearest neighbour}
+       \cgalParamNEnd
+
+       \cgalParamNBegin{theta}
+         \cgalParamDescription{the width θ of the Gaussian of Eq. 14, a length, as for
+                               `CGAL::compute_structure_measure()`
+                               (`CGAL::Point_set_EMD_3::parameters::theta()`)}
+         \cgalParamType{`double`, finite and positive}
+         \cgalParamDefault{2 h, with h the mean nearest-neighbour distance of the points}
+       \cgalParamNEnd
+
+       \cgalParamNBegin{solver_tolerance}
+         \cgalParamDescription{the relative residual to which the iterative envelope solves
+                               (Eq. 9, Eq. 18-19) are run
+                               (`CGAL::Point_set_EMD_3::parameters::solver_tolerance()`)}
+         \cgalParamType{`double`, finite and positive}
+         \cgalParamDefault{`1e-6`}
+         \cgalParamExtra{Measured against the exact direct solve, the default gives a relative
+                         2-norm difference of about 1e-6 to 1.5e-5 (documented bound 1e-4,
+                         tested); 1e-8 gives about 1e-8 and costs about 30 % more envelope
+                         iterations. The envelope errors of one level enter the signal of the
+                         next: against solves to 1e-10, on a cloud of 16805 points with 10 IMFs,
+                         the default gave IMFs within a relative 2-norm difference of 7e-6 (the
+                         first) to 4.6e-4, the residue within 1.9e-5 and the points
+                         reconstructed from it within 3.4e-5 h; 1e-5 gave up to 1.3e-2, 9.6e-4
+                         and 2.8e-3 h, and 1e-4 changed the late IMFs completely
+                         (benchmark/README.md, "2026-12-16, 94548c5: the reconstruction
+                         preconditioned by block Jacobi alone").}
+       \cgalParamNEnd
+
+       \cgalParamNBegin{feature_aware_laplacian}
+         \cgalParamDescription{if `true`, the signal and the reconstruction use the feature-aware
+                               operator described above
+                               (`CGAL::Point_set_EMD_3::parameters::feature_aware_laplacian()`)}
+         \cgalParamType{Boolean}
+         \cgalParamDefault{`false` (`CGAL::emd_smooth_point_set()` passes `true`)}
+         \cgalParamExtra{Algorithm 2 only: ignored with Algorithm 1.}
+       \cgalParamNEnd
+
+       \cgalParamNBegin{use_given_normals}
+         \cgalParamDescription{if `true`, the feature-aware operator uses the normals of
+                               `normal_map` as they are instead of estimating their directions
+                               (`CGAL::Point_set_EMD_3::parameters::use_given_normals()`)}
+         \cgalParamType{Boolean}
+         \cgalParamDefault{`false`}
+         \cgalParamExtra{Used only with the feature-aware operator and a `normal_map`.}
+       \cgalParamNEnd
+
+       \cgalParamNBegin{noise_level}
+         \cgalParamDescription{σ of the feature-aware operator's offset gate, a length: the noise
+                               of the points about their surface
+                               (`CGAL::Point_set_EMD_3::parameters::noise_level()`)}
+         \cgalParamType{`double`, finite and positive}
+         \cgalParamDefault{estimated from the points (the noise about each point's own sheet;
+                           the value used is returned by `noise_level()`)}
+         \cgalParamExtra{Used only with the feature-aware operator.}
+       \cgalParamNEnd
+     \cgalNamedParamsEnd
 
      \return `true` on completion, `false` if the callback cancelled.
-     \throw Invalid_input as the foundation functions, and for out-of-range parameters.
+     \throw Invalid_input as the foundation functions (`CGAL::compute_structure_measure()`,
+            `CGAL::point_set_laplacian_matrix()`, `CGAL::compute_laplacian_signal()`), and for
+            a named parameter outside the range given above.
+     \throw Numerical_failure if an envelope solve fails (a non-finite value appears).
   */
   template <typename PointRange,
             typename NamedParameters = CGAL::parameters::Default_named_parameters>
@@ -180,7 +356,7 @@ public:
       // The normals that do not blend across edges, over larger neighbourhoods
       // (internal/feature_normals.h), oriented like the user's normals if given:
       // their orientation, which a scanner knows, is what a spanning tree gets
-      // wrong on thin sheets (benchmark/README.md, "Oriented normals").
+      // wrong on thin sheets (benchmark/README.md, "Oriented normals and thin sheets").
       noise = internal::plane_fit_noise<ConcurrencyTag>(geometry->cloud, geometry->neighborhood);
       feature_neighborhood = std::make_shared<internal::Neighborhood>();
       const std::size_t kf = internal::feature_neighborhood_size(k, geometry->size());
@@ -210,8 +386,8 @@ public:
       // The offset gate that keeps the far side of a thin sheet out of the rows,
       // at 2σ from the point's sheet with scale σ (internal/laplacian.h): the plate
       // 3 h thick at σ = 0.5 h went from 1.27 h to 0.17 h, the other shapes within
-      // ±3 % (benchmark/README.md). σ is the noise about the sheet
-      // (internal::sheet_noise()) unless the user gives `noise_level`.
+      // ±3 % (benchmark/README.md, "What was built, and what was tried"). σ is the
+      // noise about the sheet (internal::sheet_noise()) unless the user gives `noise_level`.
       gate_sigma = s.noise_level > 0
                      ? s.noise_level
                      : internal::sheet_noise<ConcurrencyTag>(geometry->cloud, *feature_neighborhood, normals, noise);
@@ -272,6 +448,7 @@ public:
   /// Number of points (each copy of a coincident point counts).
   std::size_t size() const { return m_geometry ? m_geometry->coincident.input_size(m_signal.size()) : 0; }
   /// IMF h_{i+1}, i in [0, number_of_imfs()), one value per point in input order.
+  /// Throws `Invalid_input` if i is not smaller than `number_of_imfs()`.
   std::vector<double> imf(std::size_t i) const
   {
     if (i >= number_of_imfs())
@@ -292,12 +469,14 @@ public:
   /// Sifting iterations per IMF (1 for Algorithm 2).
   const std::vector<std::size_t>& sifting_iterations() const { return m_result.sifting_iterations; }
   /// The σ of the feature-aware operator's offset gate: the user's `noise_level`,
-  /// or the noise of the points about their own sheet, estimated
-  /// (`internal::sheet_noise()`); 0 when the operator is off.
+  /// or the noise of the points about their own sheet, estimated (the RMS offset,
+  /// along a point's normal, of its neighbours of like normal from the level of its
+  /// sheet, trimmed at 3σ and iterated to a fixed point); 0 when the operator is off.
   double noise_level() const { return m_noise; }
   /// The mean nearest-neighbour distance h of the points.
   double spacing() const { return m_geometry ? m_geometry->spacing : 0.0; }
-  /// The k nearest neighbours of point i.
+  /// The k nearest neighbours of point i. Throws `Invalid_input` if the decomposition
+  /// has not been computed or i is not the index of a point.
   std::vector<std::size_t> neighbors(std::size_t i) const
   {
     check_computed();
@@ -313,7 +492,9 @@ public:
     return out;
   }
 
-  /// f' = Σ φ_i h_i + r_d (Eq. 23). Missing coefficients count as 1.
+  /// f' = Σ φ_i h_i + r_d (Eq. 23). Missing coefficients count as 1. Throws
+  /// `Invalid_input` if the decomposition has not been computed or a coefficient is
+  /// not finite.
   std::vector<double> synthesize(const std::vector<double>& phi) const
   {
     check_computed();
@@ -327,8 +508,11 @@ public:
   }
 
   /// New positions (in input order, absolute coordinates) reconstructed from the
-  /// edited signal `f_prime` (Eq. 11-12). Throws `Invalid_input` if `f_prime` has a
-  /// non-finite value or the wrong size.
+  /// edited signal `edited`, f' (Eq. 11-12). Throws `Invalid_input` if the
+  /// decomposition has not been computed or `edited` has a non-finite value or the
+  /// wrong size, and `Numerical_failure` if the system of Eq. 12 cannot be set up or
+  /// solved (the iterations do not converge and the exact factorisation fails) or the
+  /// positions are not finite.
   std::vector<Vector> reconstruct(const std::vector<double>& edited)
   {
     check_computed();
@@ -383,6 +567,8 @@ public:
   /// then an exact pair of triangular solves (0.14 s at 166k points), which is
   /// what a user exploring many coefficients φ (Eq. 23) wants. Without it,
   /// `reconstruct()` iterates, which is cheaper for one or two reconstructions.
+  /// Throws `Invalid_input` if the decomposition has not been computed, and
+  /// `Numerical_failure` if the set-up or the factorisation fails.
   void prepare_resynthesis()
   {
     check_computed();

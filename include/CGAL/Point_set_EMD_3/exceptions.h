@@ -14,8 +14,10 @@ namespace Point_set_EMD_3 {
 /// \ingroup PkgPointSetEMD3Ref
 /// Thrown by every function of the package when its input cannot be processed
 /// (empty range, too few points, non-finite coordinates, degenerate point sets,
-/// out-of-range parameters). It is always thrown before anything the caller owns
-/// is written: points and property maps are left exactly as they were.
+/// out-of-range parameters), and by the queries of a `Point_set_mode_decomposition`
+/// made before `Point_set_mode_decomposition::compute()` or with an out-of-range
+/// argument. It is always thrown before anything the caller owns is written: points
+/// and property maps are left exactly as they were.
 class Invalid_input : public std::invalid_argument
 {
 public:
@@ -25,8 +27,20 @@ public:
 };
 
 /// \ingroup PkgPointSetEMD3Ref
-/// Thrown when a numerical step fails (for example a sparse factorisation that does
-/// not succeed). As for `Invalid_input`, nothing the caller owns has been written.
+/// Thrown when a numerical step fails on an input that was accepted: a solver
+/// failed (the reconstruction system of Eq. 12 could not be set up or factorised,
+/// or its iterations did not converge and the exact factorisation that replaces them
+/// failed too), or a non-finite value appeared (in an envelope of Eq. 9 or 18-19, or
+/// in a reconstructed position). Thrown by
+/// `Point_set_mode_decomposition::compute()` (envelopes),
+/// `Point_set_mode_decomposition::reconstruct()`,
+/// `Point_set_mode_decomposition::prepare_resynthesis()`,
+/// `CGAL::emd_decompose_point_set()`, `CGAL::emd_detect_feature_points()`,
+/// `CGAL::emd_smooth_point_set()` and `CGAL::emd_enhance_point_set()`; not by
+/// `CGAL::compute_structure_measure()`, `CGAL::point_set_laplacian_matrix()` or
+/// `CGAL::compute_laplacian_signal()`. As for `Invalid_input`, nothing the caller
+/// owns has been written: points and property maps are left as they were, and a
+/// `Point_set_mode_decomposition` keeps the decomposition it had.
 class Numerical_failure : public std::runtime_error
 {
 public:

@@ -98,7 +98,10 @@ namespace parameters {
 /// \name Package named parameters
 /// Each function `NAME(value)` starts a chain; `NAME(value, base)` adds to `base`,
 /// which may be any CGAL chain (`CGAL::parameters::point_map(pm)`) or another
-/// package parameter. See the user manual, section "Named parameters".
+/// package parameter. See the user manual, section "Named parameters". Which
+/// functions read a parameter, its type, range and default: the named-parameter
+/// table of each function (all the decomposition's parameters in that of
+/// `CGAL::Point_set_EMD_3::Point_set_mode_decomposition::compute()`).
 /// @{
 CGAL_EMD_PARAMETER(alpha)                     ///< Gaussian width α of Eq. 4 (squared length)
 CGAL_EMD_PARAMETER(theta)                     ///< Gaussian width θ of Eq. 14 (length)
@@ -117,7 +120,7 @@ CGAL_EMD_PARAMETER(sign_smoothing_iterations) ///< over-smoothing for sign(n·δ
 CGAL_EMD_PARAMETER(scaling_coefficients)      ///< φ_i of Eq. 23
 CGAL_EMD_PARAMETER(feature_threshold)         ///< t of Section 5.2
 CGAL_EMD_PARAMETER(solver_tolerance)          ///< tolerance of the iterative envelope solves
-CGAL_EMD_PARAMETER(number_of_passes)          ///< passes of `emd_smooth_point_set()`
+CGAL_EMD_PARAMETER(number_of_passes)          ///< passes of `CGAL::emd_smooth_point_set()`
 CGAL_EMD_PARAMETER(feature_aware_laplacian)   ///< Algorithm 2: edge-cutting signal and reconstruction (`bool`)
 CGAL_EMD_PARAMETER(noise_level)               ///< σ of the input's noise, a length (default: estimated)
 CGAL_EMD_PARAMETER(use_given_normals)         ///< feature-aware operator: the `normal_map` as given, not only its orientation (`bool`)
