@@ -13,6 +13,7 @@
 // PCG iterations, and the error relative to the exact (Direct) solve.
 
 #include <CGAL/Point_set_EMD_3/internal/envelope_solver.h>
+#include <CGAL/Point_set_EMD_3/internal/reconstruction_solver.h>
 #include <CGAL/Point_set_EMD_3/internal/sparse_cholesky.h>
 
 #include <CGAL/Simple_cartesian.h>

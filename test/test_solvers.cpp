@@ -24,6 +24,7 @@
 #include <CGAL/Point_set_EMD_3/internal/cpu_dispatch.h>
 #include <CGAL/Point_set_EMD_3/internal/decomposition.h>
 #include <CGAL/Point_set_EMD_3/internal/envelope_solver.h>
+#include <CGAL/Point_set_EMD_3/internal/reconstruction_solver.h>
 #include <CGAL/Point_set_EMD_3/internal/huge_pages.h>
 #include <CGAL/emd_smooth_point_set.h>
 #include <CGAL/point_set_laplacian_matrix.h>

@@ -141,7 +141,7 @@ point_set_laplacian_matrix(const PointRange& points, unsigned int k,
 
   EMD::internal::Progress progress(EMD::internal::callback_parameter(np));
   EMD::internal::Local_geometry geometry;
-  EMD::internal::Row_matrix L;
+  EMD::internal::Sp_row_matrix L;
   if (!EMD::internal::build_local_geometry<ConcurrencyTag>(std::move(cloud), k, geometry,
                                                           progress, 0.0, 0.6))
     return Eigen::SparseMatrix<double>();

@@ -17,6 +17,9 @@
 #include <CGAL/Point_set_EMD_3/internal/huge_pages.h>
 #include <CGAL/Point_set_EMD_3/internal/normals.h>
 #include <CGAL/Point_set_EMD_3/internal/operators.h>
+#include <CGAL/Point_set_EMD_3/internal/reconstruction_solver.h>
+#include <CGAL/Point_set_EMD_3/internal/sparse_types.h>
+#include <CGAL/Point_set_EMD_3/internal/trace.h>
 #include <CGAL/compute_laplacian_signal.h>
 
 #include <CGAL/Named_function_parameters.h>
@@ -378,7 +381,7 @@ public:
         return false;
     } else if (!internal::structure_measure<ConcurrencyTag>(*geometry, theta, D, progress))
       return false;
-    internal::Row_matrix L;
+    internal::Sp_row_matrix L;
     std::vector<double> areas; // shared by the isotropic and the feature-aware Laplacian
     internal::Feature_weights normal_factor;
     if (feature_operator) {
@@ -401,7 +404,7 @@ public:
 
     Eigen::SparseMatrix<double> L_envelope;
     if (feature_aware) {
-      internal::Row_matrix LD;
+      internal::Sp_row_matrix LD;
       if (!internal::laplacian<ConcurrencyTag>(*geometry, alpha, D, LD, progress, 0.3, 0.4, &areas))
         return false;
       internal::convert_storage_order(LD, L_envelope);
@@ -526,9 +529,7 @@ public:
     const auto& cloud = m_geometry->cloud;
     const std::size_t n = cloud.size();
     prepare_reconstruction();
-#ifdef CGAL_POINT_SET_EMD_3_TRACE_SOLVES
-    const auto trace_t0 = std::chrono::steady_clock::now();
-#endif
+    const internal::Trace_timer reconstruction_timer;
     // L P' = diag(f') N with P' = P + U:  L U = diag(f') N - δ,  δ = L P.
     Eigen::MatrixXd rhs(Eigen::Index(n), 3);
     // Feature-aware operator: L U = (f' - f) N, i.e. Eq. 11 with the tangential
@@ -543,9 +544,8 @@ public:
       // Warm start from the previous displacement.
       U = m_reconstruction->solve(rhs, m_last_displacement.rows() == rhs.rows() ? &m_last_displacement
                                                                              : nullptr);
-#ifdef CGAL_POINT_SET_EMD_3_TRACE_SOLVES
-      std::fprintf(stderr, "reconstruct: %d its, coarse %ld, %.3f s\n", m_reconstruction->last_report().iterations, long(m_reconstruction->coarse_size()), std::chrono::duration<double>(std::chrono::steady_clock::now() - trace_t0).count());
-#endif
+      internal::trace_solves("reconstruct: %d its, coarse %ld, %.3f s\n", m_reconstruction->last_report().iterations,
+                             long(m_reconstruction->coarse_size()), reconstruction_timer.seconds());
       if (!m_reconstruction->last_report().success)
         throw Numerical_failure("the reconstruction (Eq. 12) did not converge");
     }
@@ -586,11 +586,11 @@ private:
 
   void prepare_reconstruction()
   {
-#ifdef CGAL_POINT_SET_EMD_3_TRACE_SOLVES
-    const auto trace_t0 = std::chrono::steady_clock::now();
-    struct Trace_end { std::chrono::steady_clock::time_point t0; ~Trace_end() {
-      std::fprintf(stderr, "prepare_reconstruction %.3f s\n", std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count()); } } trace_end{trace_t0};
-#endif
+    struct Trace_end // the time of the whole function, whichever way it returns
+    {
+      internal::Trace_timer timer;
+      ~Trace_end() { internal::trace_solves("prepare_reconstruction %.3f s\n", timer.seconds()); }
+    } trace_end;
     if (!m_reconstruction) {
       internal::Reconstruction_solver_options options;
       options.parallel = internal::is_parallel<ConcurrencyTag>;
@@ -645,7 +645,7 @@ private:
     return s;
   }
 
-  static double mean_abs_diagonal(const internal::Row_matrix& L)
+  static double mean_abs_diagonal(const internal::Sp_row_matrix& L)
   {
     double sum = 0;
     for (Eigen::Index i = 0; i < L.rows(); ++i)
@@ -665,7 +665,7 @@ private:
   }
 
   std::shared_ptr<internal::Local_geometry> m_geometry;
-  internal::Row_matrix m_L;
+  internal::Sp_row_matrix m_L;
   // over the distinct points (internal/coincident_points.h) ...
   std::vector<Vector> m_normals;
   std::vector<double> m_signal;

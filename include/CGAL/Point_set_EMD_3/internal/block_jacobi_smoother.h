@@ -11,6 +11,7 @@
 
 #include <CGAL/assertions.h>
 #include <CGAL/Point_set_EMD_3/internal/cpu_dispatch.h>
+#include <CGAL/Point_set_EMD_3/internal/sparse_types.h>
 
 #include <Eigen/Cholesky>
 #include <Eigen/Core>
@@ -120,7 +121,6 @@ public:
     block_times_body<R>(M, x, y, s, stride, omega, add);
   }
 
-  typedef Eigen::SparseMatrix<double, Eigen::ColMajor, int> SpMat;
 
   /// `L` (n x n, compressed) and the compressed row-major arrays of L (`row_ptr`,
   /// `row_idx`, `row_val`); the blocks are those of LᵀL + shift I.  Returns false if a

@@ -16,6 +16,7 @@
 #ifdef CGAL_LINKED_WITH_TBB
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
+#include <tbb/parallel_invoke.h>
 #endif
 
 namespace CGAL {
@@ -113,6 +114,22 @@ bool for_each_index_with_progress(std::size_t n, const F& f, Progress& progress)
       return false;
   }
   return progress.report(1.0);
+}
+
+/// Runs `a` and `b`, concurrently when `concurrent` and TBB is linked.
+template <class A, class B>
+void run_concurrently(bool concurrent, A&& a, B&& b)
+{
+#ifdef CGAL_LINKED_WITH_TBB
+  if(concurrent) {
+    tbb::parallel_invoke(a, b);
+    return;
+  }
+#else
+  (void)concurrent;
+#endif
+  a();
+  b();
 }
 
 } // namespace internal

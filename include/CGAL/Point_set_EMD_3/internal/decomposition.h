@@ -12,16 +12,13 @@
 #include <CGAL/Point_set_EMD_3/internal/blas_threads.h>
 #include <CGAL/Point_set_EMD_3/internal/concurrency.h>
 #include <CGAL/Point_set_EMD_3/internal/envelope_solver.h>
+#include <CGAL/Point_set_EMD_3/internal/trace.h>
 #include <CGAL/Point_set_EMD_3/internal/point_cloud.h>
 
 #include <Eigen/Core>
 #include <Eigen/Sparse>
 
 #include <algorithm>
-#ifdef CGAL_POINT_SET_EMD_3_TRACE_SOLVES
-#  include <chrono>
-#  include <cstdio>
-#endif
 #include <cmath>
 #include <vector>
 
@@ -209,14 +206,10 @@ bool decompose_signal(const Neighborhood& nb, const std::vector<Vec3>& points,
   Envelope_solver_options options;
   options.tolerance = settings.solver_tolerance;
   options.parallel = is_parallel<ConcurrencyTag>;
-#ifdef CGAL_POINT_SET_EMD_3_TRACE_SOLVES
-  const auto trace_t0 = std::chrono::steady_clock::now();
-#endif
+  const Trace_timer construction_timer;
   Envelope_solver solver(L_envelope, nb.index, options, &points);
-#ifdef CGAL_POINT_SET_EMD_3_TRACE_SOLVES
-  std::fprintf(stderr, "coarse size %ld of %ld; solver constructed in %.3f s\n", long(solver.coarse_size()), long(L_envelope.rows()),
-               std::chrono::duration<double>(std::chrono::steady_clock::now() - trace_t0).count());
-#endif
+  trace_solves("coarse size %ld of %ld; solver constructed in %.3f s\n", long(solver.coarse_size()),
+               long(L_envelope.rows()), construction_timer.seconds());
   Eigen::SparseMatrix<double>().swap(L_envelope); // the solver has its own copies
   const bool feature_aware = settings.algorithm == Decomposition_algorithm::FEATURE_PRESERVING_EMD;
   const double m = feature_aware ? settings.mu * mu_scale : 0.0;
@@ -241,24 +234,18 @@ bool decompose_signal(const Neighborhood& nb, const std::vector<Vec3>& points,
         break;
       }
       // Eq. 9 / 18-19: both envelopes, as the two columns of one block solve
-#ifdef CGAL_POINT_SET_EMD_3_TRACE_SOLVES
-      const auto trace_pair = std::chrono::steady_clock::now();
-#endif
+      const Trace_timer pair_timer;
       const auto envelopes = solver.interpolate_pair(maxima, minima, s, m,
                                                      upper_guess.size() ? &upper_guess : nullptr,
                                                      lower_guess.size() ? &lower_guess : nullptr);
       const Eigen::VectorXd& upper = envelopes.first;
       const Eigen::VectorXd& lower = envelopes.second;
-#ifdef CGAL_POINT_SET_EMD_3_TRACE_SOLVES
-      const Envelope_solve_report& upper_report = solver.last_report();
-      const Envelope_solve_report& lower_report = solver.last_second_report();
-      std::fprintf(stderr, "level %zu sift %zu: %zu maxima %zu minima | upper %d its %.3f s (setup %.3f s) | lower %d its %.3f s (setup %.3f s) | both %.3f s\n",
-                   level, it, maxima.size(), minima.size(), upper_report.iterations,
-                   upper_report.iteration_seconds, upper_report.setup_seconds,
-                   lower_report.iterations, lower_report.iteration_seconds,
-                   lower_report.setup_seconds,
-                   std::chrono::duration<double>(std::chrono::steady_clock::now() - trace_pair).count());
-#endif
+      trace_solves("level %zu sift %zu: %zu maxima %zu minima | upper %d its %.3f s (setup %.3f s) | lower %d its "
+                   "%.3f s (setup %.3f s) | both %.3f s\n",
+                   level, it, maxima.size(), minima.size(), solver.last_report().iterations,
+                   solver.last_report().iteration_seconds, solver.last_report().setup_seconds,
+                   solver.last_second_report().iterations, solver.last_second_report().iteration_seconds,
+                   solver.last_second_report().setup_seconds, pair_timer.seconds());
       if (!upper.allFinite() || !lower.allFinite())
         throw Numerical_failure("an envelope solve did not converge");
       upper_guess = upper;
@@ -282,9 +269,8 @@ bool decompose_signal(const Neighborhood& nb, const std::vector<Vec3>& points,
       return false;
   }
   result.residue = r;
-#ifdef CGAL_POINT_SET_EMD_3_TRACE_SOLVES
-  std::fprintf(stderr, "P products %.3f s, coarse solves %.3f s, nnz(P) %ld\n", solver.two_level().trace_p(), solver.two_level().trace_c(), long(solver.two_level().prolongation().nonZeros()));
-#endif
+  trace_solves("P products %.3f s, coarse solves %.3f s, nnz(P) %ld\n", solver.two_level().trace_p(),
+               solver.two_level().trace_c(), long(solver.two_level().prolongation().nonZeros()));
   progress.enter_stage(from, to);
   return progress.report(1.0); // also when the decomposition stopped early
 }

@@ -103,59 +103,6 @@ void allocate_compressed(Sparse& M, Eigen::Index rows, Eigen::Index cols, Eigen:
   advise_huge_pages(M.innerIndexPtr(), std::size_t(nnz) * sizeof(typename Sparse::StorageIndex));
 }
 
-/// B (`rows` x `cols`) gets the arrays of A transposed, in memory from
-/// `allocate_compressed()`: B = A in the other storage order, or B = Aᵀ in the same.
-/// Every inner list comes out sorted, as from Eigen's conversions.
-template <class Target, class Source>
-void fill_with_transposed_arrays(const Source& A, Target& B, Eigen::Index rows, Eigen::Index cols)
-{
-  CGAL_precondition(static_cast<const void*>(&A) != static_cast<const void*>(&B)); // B is reallocated first
-  Source compressed;
-  const Source* a = &A;
-  if(!A.isCompressed()) {
-    compressed = A;
-    compressed.makeCompressed();
-    a = &compressed;
-  }
-  const Eigen::Index outer = a->outerSize(), inner = a->innerSize(), nnz = a->nonZeros();
-  const auto* ptr = a->outerIndexPtr();
-  const auto* idx = a->innerIndexPtr();
-  const auto* val = a->valuePtr();
-  allocate_compressed(B, rows, cols, nnz);
-  auto* bptr = B.outerIndexPtr();
-  auto* bidx = B.innerIndexPtr();
-  auto* bval = B.valuePtr();
-  std::vector<typename Target::StorageIndex> next(std::size_t(inner) + 1, 0);
-  for(Eigen::Index p = 0; p < nnz; ++p)
-    ++next[std::size_t(idx[p]) + 1];
-  for(Eigen::Index j = 0; j < inner; ++j)
-    next[std::size_t(j) + 1] += next[std::size_t(j)];
-  for(Eigen::Index j = 0; j <= inner; ++j)
-    bptr[j] = next[std::size_t(j)];
-  for(Eigen::Index i = 0; i < outer; ++i) // increasing i: every inner list comes out sorted
-    for(auto p = ptr[i]; p < ptr[i + 1]; ++p) {
-      const auto q = next[std::size_t(idx[p])]++;
-      bidx[q] = typename Target::StorageIndex(i);
-      bval[q] = val[p];
-    }
-}
-
-/// B = A with the other storage order (row-major from column-major or the reverse).
-template <class Target, class Source>
-void convert_storage_order(const Source& A, Target& B)
-{
-  static_assert(int(Target::IsRowMajor) != int(Source::IsRowMajor), "the storage orders must differ");
-  fill_with_transposed_arrays(A, B, A.rows(), A.cols());
-}
-
-/// B = Aᵀ, both with the same storage order.
-template <class Target, class Source>
-void transpose_matrix(const Source& A, Target& B)
-{
-  static_assert(int(Target::IsRowMajor) == int(Source::IsRowMajor), "the storage orders must agree");
-  fill_with_transposed_arrays(A, B, A.cols(), A.rows());
-}
-
 /// \endcond
 
 } // namespace internal

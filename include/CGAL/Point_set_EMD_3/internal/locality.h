@@ -9,6 +9,7 @@
 #define CGAL_POINT_SET_EMD_3_INTERNAL_LOCALITY_H
 
 #include <CGAL/Point_set_EMD_3/internal/huge_pages.h>
+#include <CGAL/Point_set_EMD_3/internal/sparse_types.h>
 
 #include <Eigen/Core>
 #include <Eigen/SparseCore>
@@ -41,7 +42,6 @@ typedef std::uint32_t Neighbor_index;
 class Locality_order
 {
 public:
-  typedef Eigen::SparseMatrix<double, Eigen::ColMajor, int> SpMat;
 
   Locality_order() = default;
 

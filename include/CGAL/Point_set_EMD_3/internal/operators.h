@@ -14,6 +14,7 @@
 #include <CGAL/Point_set_EMD_3/internal/laplacian.h>
 #include <CGAL/Point_set_EMD_3/internal/local_geometry.h>
 #include <CGAL/Point_set_EMD_3/internal/point_cloud.h>
+#include <CGAL/Point_set_EMD_3/internal/sparse_types.h>
 
 #include <Eigen/Sparse>
 
@@ -23,8 +24,6 @@
 namespace CGAL {
 namespace Point_set_EMD_3 {
 namespace internal {
-
-typedef Eigen::SparseMatrix<double, Eigen::RowMajor> Row_matrix;
 
 /// Neighbourhoods, frames and scales of a point set.
 struct Local_geometry
@@ -100,7 +99,7 @@ bool structure_measure(const Local_geometry& g, double theta, std::vector<double
 /// feature-aware operator when `normal_factor` is given); α <= 0 selects the default.
 template <typename ConcurrencyTag>
 bool laplacian(const Local_geometry& g, double alpha, const std::vector<double>& D,
-               Row_matrix& L, Progress& progress, double from = 0.0, double to = 1.0,
+               Sp_row_matrix& L, Progress& progress, double from = 0.0, double to = 1.0,
                std::vector<double>* area_cache = nullptr, const Feature_weights* normal_factor = nullptr)
 {
   if (alpha <= 0)
@@ -119,7 +118,7 @@ bool laplacian(const Local_geometry& g, double alpha, const std::vector<double>&
 }
 
 /// Signal f_i = n_i · δ_i (Eq. 2) with δ = L P (Eq. 3).
-inline std::vector<double> laplacian_signal(const Local_geometry& g, const Row_matrix& L,
+inline std::vector<double> laplacian_signal(const Local_geometry& g, const Sp_row_matrix& L,
                                             const std::vector<Vec3>& normals)
 {
   const std::vector<Vec3> delta = laplacian_coordinates(g.cloud, L);

@@ -12,6 +12,7 @@
 
 #include <CGAL/assertions.h>
 #include <CGAL/Point_set_EMD_3/internal/cpu_dispatch.h>
+#include <CGAL/Point_set_EMD_3/internal/sparse_types.h>
 
 #include <Eigen/Core>
 #include <Eigen/SparseCore>
@@ -200,7 +201,7 @@ enum class Cholesky_ordering
 class Sparse_cholesky
 {
 public:
-  typedef Eigen::SparseMatrix<double, Eigen::ColMajor, int> SpMat;
+  typedef internal::SpMat SpMat;
 
   explicit Sparse_cholesky(Cholesky_ordering ordering = Cholesky_ordering::Automatic)
     : m_ordering(ordering)
@@ -428,14 +429,6 @@ public:
     return true;
   }
 
-  /// Solves A x = b for one vector.
-  Eigen::VectorXd solve_vector(const Eigen::VectorXd& b) const
-  {
-    Eigen::MatrixXd X;
-    solve(Eigen::MatrixXd(b), X);
-    if(X.cols() != 1) return Eigen::VectorXd();
-    return X.col(0);
-  }
 
   Eigen::ComputationInfo info() const { return m_info; }
   bool analyzed() const { return m_analyzed; }
@@ -556,66 +549,6 @@ private:
   std::unique_ptr<Eigen::SimplicialLDLT<SpMat, Eigen::Upper, Eigen::AMDOrdering<int>>> m_ldlt;
 #endif
 };
-
-/// Result of `preconditioned_conjugate_gradient()`.
-struct PCG_report
-{
-  int iterations = 0;
-  double relative_residual = 0.; ///< ||b - A x|| / ||b|| at exit (recursive residual)
-  bool converged = false;
-};
-
-/// Preconditioned conjugate gradient for A x = b, A symmetric positive definite.
-///
-/// `apply_A(const Eigen::VectorXd& v, Eigen::VectorXd& out)` computes out = A v;
-/// `apply_P(const Eigen::VectorXd& r, Eigen::VectorXd& out)` computes out = P^{-1} r for
-/// a symmetric positive definite preconditioner P.  `x` holds the initial guess on
-/// input (resized to zero if its size differs from b) and the solution on output.
-/// Stops when ||r|| <= tolerance * ||b|| or after `max_iterations`.
-template <class ApplyA, class ApplyP>
-PCG_report preconditioned_conjugate_gradient(ApplyA&& apply_A, ApplyP&& apply_P,
-                                             const Eigen::VectorXd& b, Eigen::VectorXd& x,
-                                             double tolerance, int max_iterations)
-{
-  PCG_report rep;
-  const Eigen::Index n = b.size();
-  if(x.size() != n) x = Eigen::VectorXd::Zero(n);
-  const double bnorm = b.norm();
-  if(bnorm == 0.) {
-    x.setZero();
-    rep.converged = true;
-    return rep;
-  }
-  Eigen::VectorXd r(n), z(n), p(n), q(n);
-  apply_A(x, q);
-  r = b - q;
-  double rnorm = r.norm();
-  if(rnorm <= tolerance * bnorm) {
-    rep.relative_residual = rnorm / bnorm;
-    rep.converged = true;
-    return rep;
-  }
-  apply_P(r, z);
-  p = z;
-  double rz = r.dot(z);
-  for(int it = 0; it < max_iterations; ++it) {
-    apply_A(p, q);
-    const double pq = p.dot(q);
-    if(!(pq > 0.)) break; // loss of positive definiteness: give up
-    const double alpha = rz / pq;
-    x.noalias() += alpha * p;
-    r.noalias() -= alpha * q;
-    rep.iterations = it + 1;
-    rnorm = r.norm();
-    if(rnorm <= tolerance * bnorm) { rep.converged = true; break; }
-    apply_P(r, z);
-    const double rz_new = r.dot(z);
-    p = z + (rz_new / rz) * p;
-    rz = rz_new;
-  }
-  rep.relative_residual = rnorm / bnorm;
-  return rep;
-}
 
 /// \endcond
 
