@@ -786,7 +786,7 @@ static bool same_arrays(const A& a, const B& b)
          std::equal(a.valuePtr(), a.valuePtr() + a.nonZeros(), b.valuePtr());
 }
 
-// huge_pages.h: the storage conversions and transposes that fill memory advised for
+// sparse_types.h: the storage conversions and transposes that fill memory advised for
 // huge pages give exactly Eigen's arrays; the helpers give the values asked for.
 static void test_storage_conversions()
 {

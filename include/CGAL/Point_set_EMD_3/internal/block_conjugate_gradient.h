@@ -9,16 +9,12 @@
 #ifndef CGAL_POINT_SET_EMD_3_INTERNAL_BLOCK_CONJUGATE_GRADIENT_H
 #define CGAL_POINT_SET_EMD_3_INTERNAL_BLOCK_CONJUGATE_GRADIENT_H
 
+#include <CGAL/Point_set_EMD_3/internal/concurrency.h>
 #include <CGAL/Point_set_EMD_3/internal/sparse_row_kernels.h>
 #include <CGAL/Point_set_EMD_3/internal/sparse_types.h>
 
 #include <Eigen/Core>
 #include <Eigen/Eigenvalues>
-
-#ifdef CGAL_LINKED_WITH_TBB
-#  include <tbb/blocked_range.h>
-#  include <tbb/parallel_for.h>
-#endif
 
 #include <algorithm>
 #include <cmath>

@@ -10,17 +10,13 @@
 #define CGAL_POINT_SET_EMD_3_INTERNAL_BLOCK_JACOBI_SMOOTHER_H
 
 #include <CGAL/assertions.h>
+#include <CGAL/Point_set_EMD_3/internal/concurrency.h>
 #include <CGAL/Point_set_EMD_3/internal/cpu_dispatch.h>
 #include <CGAL/Point_set_EMD_3/internal/sparse_types.h>
 
 #include <Eigen/Cholesky>
 #include <Eigen/Core>
 #include <Eigen/SparseCore>
-
-#ifdef CGAL_LINKED_WITH_TBB
-#  include <tbb/blocked_range.h>
-#  include <tbb/parallel_for.h>
-#endif
 
 #include <algorithm>
 #include <cmath>
@@ -33,24 +29,6 @@ namespace Point_set_EMD_3 {
 namespace internal {
 
 /// \cond SKIP_IN_MANUAL
-
-/// Runs `body(b, e)` over the index range [0, n) in chunks of `grain`, in parallel when
-/// `parallel` and TBB is linked.  Each index is handled by one call.
-template <class Body>
-void for_each_chunk(std::size_t n, std::size_t grain, bool parallel, const Body& body)
-{
-#ifdef CGAL_LINKED_WITH_TBB
-  if(parallel && n > grain) {
-    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, grain),
-                      [&](const tbb::blocked_range<std::size_t>& r) { body(r.begin(), r.end()); });
-    return;
-  }
-#else
-  (void)grain;
-  (void)parallel;
-#endif
-  body(std::size_t(0), n);
-}
 
 /// Block-Jacobi smoother: the points are cut into blocks of `block_size` consecutive
 /// indices (the last one may be smaller).  In the Morton order of the envelope solver

@@ -116,6 +116,24 @@ bool for_each_index_with_progress(std::size_t n, const F& f, Progress& progress)
   return progress.report(1.0);
 }
 
+/// Runs `body(b, e)` over the index range [0, n) in chunks of `grain`, in parallel when
+/// `parallel` and TBB is linked.  Each index is handled by one call.
+template <class Body>
+void for_each_chunk(std::size_t n, std::size_t grain, bool parallel, const Body& body)
+{
+#ifdef CGAL_LINKED_WITH_TBB
+  if(parallel && n > grain) {
+    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, grain),
+                      [&](const tbb::blocked_range<std::size_t>& r) { body(r.begin(), r.end()); });
+    return;
+  }
+#else
+  (void)grain;
+  (void)parallel;
+#endif
+  body(std::size_t(0), n);
+}
+
 /// Runs `a` and `b`, concurrently when `concurrent` and TBB is linked.
 template <class A, class B>
 void run_concurrently(bool concurrent, A&& a, B&& b)

@@ -17,6 +17,7 @@
 #  include <tbb/parallel_for.h>
 #endif
 
+#include <algorithm>
 #include <cstddef>
 
 namespace CGAL {

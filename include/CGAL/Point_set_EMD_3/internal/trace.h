@@ -9,6 +9,7 @@
 #define CGAL_POINT_SET_EMD_3_INTERNAL_TRACE_H
 
 #include <chrono>
+#include <cstdarg>
 #include <cstdio>
 
 namespace CGAL {
@@ -45,18 +46,20 @@ private:
   std::chrono::steady_clock::time_point m_start;
 };
 
-/// `std::fprintf(stderr, format, args...)` when the trace is compiled in.
-template <class... Args>
-void trace_solves(const char* format, Args... args)
+/// `std::fprintf(stderr, format, ...)` when the trace is compiled in (the compiler
+/// checks the format against the arguments either way).
+#if defined(__GNUC__)
+__attribute__((format(printf, 1, 2)))
+#endif
+inline void trace_solves(const char* format, ...)
 {
   if constexpr(tracing_solves) {
-    if constexpr(sizeof...(Args) == 0)
-      std::fputs(format, stderr);
-    else
-      std::fprintf(stderr, format, args...);
+    std::va_list args;
+    va_start(args, format);
+    std::vfprintf(stderr, format, args);
+    va_end(args);
   } else {
     (void)format;
-    ((void)args, ...);
   }
 }
 

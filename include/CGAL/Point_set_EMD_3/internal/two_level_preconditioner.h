@@ -10,6 +10,7 @@
 
 #include <CGAL/Point_set_EMD_3/internal/block_conjugate_gradient.h>
 #include <CGAL/Point_set_EMD_3/internal/block_jacobi_smoother.h>
+#include <CGAL/Point_set_EMD_3/internal/concurrency.h>
 #include <CGAL/Point_set_EMD_3/internal/huge_pages.h>
 #include <CGAL/Point_set_EMD_3/internal/locality.h>
 #include <CGAL/Point_set_EMD_3/internal/smoothed_aggregation.h>
@@ -23,6 +24,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstddef>
+#include <utility>
 #include <vector>
 
 namespace CGAL {
