@@ -3,7 +3,7 @@
 // Normals that do not average across sharp edges, and the noise level they are
 // judged against, for the feature-aware operator of the denoising (see
 // `Point_set_mode_decomposition`, `feature_aware_laplacian`). Measurements behind
-// each step: benchmark/README.md, "Feature-aware denoising".
+// each step: benchmark/README.md, "Denoising quality", "What was built, and what was tried".
 
 #ifndef CGAL_POINT_SET_EMD_3_INTERNAL_FEATURE_NORMALS_H
 #define CGAL_POINT_SET_EMD_3_INTERNAL_FEATURE_NORMALS_H

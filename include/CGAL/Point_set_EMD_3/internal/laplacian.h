@@ -220,7 +220,7 @@ inline void correct_moments(const std::vector<Vec2>& t, std::vector<double>& w)
 /// at about 18°). It is applied after the moment correction, relative to the
 /// row's largest factor, so that a row keeps the weights of its own face and does
 /// not renormalise them: a renormalised row amplifies the noise of its few
-/// remaining neighbours (benchmark/README.md, "Feature-aware denoising").
+/// remaining neighbours (benchmark/README.md, "Denoising quality", "What was built, and what was tried").
 struct Feature_weights
 {
   const std::vector<Vec3>* normals = nullptr; ///< oriented unit normals; none: no factor
