@@ -15,3 +15,8 @@ target_link_libraries(table1 PRIVATE CGAL::Point_set_EMD_3)
 add_executable(denoising_quality denoising_quality.cpp)
 target_link_libraries(denoising_quality PRIVATE CGAL::Point_set_EMD_3)
 target_include_directories(denoising_quality PRIVATE ${PROJECT_SOURCE_DIR}/test/include)
+
+# emd_smooth_point_set_in_tiles() against the untiled denoising; scale (benchmark/README.md, "Tiles").
+add_executable(tiles tiles.cpp)
+target_link_libraries(tiles PRIVATE CGAL::Point_set_EMD_3)
+target_include_directories(tiles PRIVATE ${PROJECT_SOURCE_DIR}/test/include)

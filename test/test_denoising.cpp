@@ -14,6 +14,7 @@
 
 #include <CGAL/bilateral_smooth_point_set.h>
 #include <CGAL/emd_smooth_point_set.h>
+#include <CGAL/emd_smooth_point_set_in_tiles.h>
 #include <CGAL/jet_estimate_normals.h>
 #include <CGAL/jet_smooth_point_set.h>
 #include <CGAL/mst_orient_normals.h>
@@ -242,6 +243,74 @@ static void thin_plate_with_oriented_normals()
         med(exact) / best);
 }
 
+// emd_smooth_point_set_in_tiles() against the untiled denoising of the same cloud, both
+// measured against the exact surface (the fillet-and-chamfer part, 60000 points,
+// σ = 0.5 h, tiles of at most 16000 own points: four tiles, their borders across faces,
+// edges and fillets); one tile, the tags, bad parameters and cancellation.
+static void tiles()
+{
+  std::cout << "emd_smooth_point_set_in_tiles against emd_smooth_point_set" << std::endl;
+  const std::size_t n = 60000;
+  const cad::Shape part = cad::fillet_chamfer_part();
+  const double h = part.spacing(n);
+  std::vector<cad::V3> v, nv;
+  part.sample(n, 4242, v, nv);
+  Random rng(31);
+  std::vector<Point> noisy;
+  for (const cad::V3& q : v)
+    noisy.emplace_back(q.x() + rng.gaussian(0.5 * h), q.y() + rng.gaussian(0.5 * h), q.z() + rng.gaussian(0.5 * h));
+  std::vector<Point> whole = noisy, tiled = noisy, one_tile = noisy;
+  CGAL::emd_smooth_point_set<Tag>(whole, k);
+  CGAL::emd_smooth_point_set_in_tiles<Tag>(tiled, k, EMD::parameters::tile_size(16000));
+  // The result differs from the untiled one by about 0.04 h RMS, as much inside the
+  // cells as near their borders: the data-derived scalars (the spacing, α, θ, the noise
+  // level, the scale of μ and τ) are estimated per tile (benchmark/README.md, "Tiles").
+  // What must hold is the quality against the exact surface.
+  const Cad_rms e_whole = cad_rms(part, whole, h), e_tiled = cad_rms(part, tiled, h);
+  std::cout << "    RMS to the surface / h, all | band: untiled " << e_whole.all << " | " << e_whole.band
+            << ", tiled " << e_tiled.all << " | " << e_tiled.band << std::endl;
+  check(e_tiled.all <= 1.02 * e_whole.all && e_tiled.band <= 1.02 * e_whole.band,
+        "  tiled as close to the surface as untiled, within 2 % (tiled / untiled, edge band)",
+        e_tiled.band / e_whole.band);
+  // a halo that takes in the whole cloud: every tile is the untiled call, and its own
+  // points are written back to their places (12000 points, tiles of 4000)
+  {
+    std::vector<Point> small(noisy.begin(), noisy.begin() + 12000);
+    std::vector<Point> small_whole = small, small_tiled = small;
+    CGAL::emd_smooth_point_set<Tag>(small_whole, k);
+    CGAL::emd_smooth_point_set_in_tiles<Tag>(small_tiled, k,
+                                             EMD::parameters::tile_size(4000, EMD::parameters::halo_width(1e6 * h)));
+    check(small_tiled == small_whole, "  a halo over the whole cloud: bitwise the untiled result");
+  }
+  // a cloud within one tile is the untiled call
+  CGAL::emd_smooth_point_set_in_tiles<Tag>(one_tile, k, EMD::parameters::tile_size(n));
+  check(one_tile == whole, "  one tile: bitwise the untiled result");
+  // the same tiles with either tag
+  std::vector<Point> sequential = noisy;
+  CGAL::emd_smooth_point_set_in_tiles<CGAL::Sequential_tag>(sequential, k, EMD::parameters::tile_size(16000));
+  check(sequential == tiled, "  Sequential_tag and Parallel_tag: the same result");
+  // bad parameters and cancellation leave the points as they were
+  std::vector<Point> kept = noisy;
+  bool thrown = false;
+  try {
+    CGAL::emd_smooth_point_set_in_tiles<Tag>(kept, k, EMD::parameters::tile_size(10));
+  } catch (const EMD::Invalid_input& e) {
+    thrown = std::string(e.what()).find("tile_size") != std::string::npos;
+  }
+  check(thrown && kept == noisy, "  tile_size = 10: Invalid_input naming tile_size, points untouched");
+  thrown = false;
+  try {
+    CGAL::emd_smooth_point_set_in_tiles<Tag>(kept, k, EMD::parameters::tile_size(16000, EMD::parameters::halo_width(-1.0)));
+  } catch (const EMD::Invalid_input& e) {
+    thrown = std::string(e.what()).find("halo_width") != std::string::npos;
+  }
+  check(thrown && kept == noisy, "  halo_width = -1: Invalid_input naming halo_width, points untouched");
+  int calls = 0;
+  const bool done = CGAL::emd_smooth_point_set_in_tiles<Tag>(
+    kept, k, EMD::parameters::tile_size(16000, CGAL::parameters::callback([&](double) { return ++calls < 20; })));
+  check(!done && calls >= 20 && kept == noisy, "  cancelled by the callback: false, points untouched", calls);
+}
+
 int main()
 {
   std::cout << "emd_smooth_point_set (defaults) against CGAL::jet_smooth_point_set, k = 15"
@@ -263,5 +332,6 @@ int main()
   }
   benchmark_targets();
   thin_plate_with_oriented_normals();
+  tiles();
   return finish("test_denoising");
 }

@@ -71,6 +71,8 @@ CGAL_EMD_TAG(feature_aware_laplacian)
 CGAL_EMD_TAG(noise_level)
 CGAL_EMD_TAG(use_given_normals)
 CGAL_EMD_TAG(min_structure_measure)
+CGAL_EMD_TAG(tile_size)
+CGAL_EMD_TAG(halo_width)
 #undef CGAL_EMD_TAG
 } // namespace internal_np
 
@@ -125,6 +127,8 @@ CGAL_EMD_PARAMETER(feature_aware_laplacian)   ///< Algorithm 2: edge-cutting sig
 CGAL_EMD_PARAMETER(noise_level)               ///< σ of the input's noise, a length (default: estimated)
 CGAL_EMD_PARAMETER(use_given_normals)         ///< feature-aware operator: the `normal_map` as given, not only its orientation (`bool`)
 CGAL_EMD_PARAMETER(min_structure_measure)     ///< feature points: least structure measure D (Eq. 16), in [0, 1]
+CGAL_EMD_PARAMETER(tile_size)                 ///< `CGAL::emd_smooth_point_set_in_tiles()`: most own points of a tile
+CGAL_EMD_PARAMETER(halo_width)                ///< `CGAL::emd_smooth_point_set_in_tiles()`: reach of a tile around its cell, a length
 /// @}
 #undef CGAL_EMD_PARAMETER
 
