@@ -71,7 +71,6 @@ typedef std::pair<Point, Vector> Point_with_normal;
 typedef CGAL::Parallel_tag Tag;
 using cad::V3;
 
-
 // ---------------------------------------------------------------------------
 // Small utilities
 
@@ -171,8 +170,8 @@ static std::vector<Point_with_normal> with_jet_normals(const std::vector<Point>&
   for (std::size_t i = 0; i < p.size(); ++i)
     pn[i] = Point_with_normal(p[i], Vector(0, 0, 0));
   CGAL::jet_estimate_normals<Tag>(pn, k,
-    CGAL::parameters::point_map(CGAL::First_of_pair_property_map<Point_with_normal>())
-      .normal_map(CGAL::Second_of_pair_property_map<Point_with_normal>()));
+                                  CGAL::parameters::point_map(CGAL::First_of_pair_property_map<Point_with_normal>())
+                                    .normal_map(CGAL::Second_of_pair_property_map<Point_with_normal>()));
   return pn;
 }
 
@@ -194,7 +193,7 @@ static std::vector<Point> run_bilateral(const std::vector<Point>& p, unsigned k)
   const auto nm = CGAL::Second_of_pair_property_map<Point_with_normal>();
   for (int pass = 0; pass < 3; ++pass)
     CGAL::bilateral_smooth_point_set<Tag>(pn, k,
-      CGAL::parameters::point_map(pm).normal_map(nm).sharpness_angle(25));
+                                          CGAL::parameters::point_map(pm).normal_map(nm).sharpness_angle(25));
   std::vector<Point> out(pn.size());
   for (std::size_t i = 0; i < pn.size(); ++i)
     out[i] = pn[i].first;
@@ -207,7 +206,7 @@ static std::vector<Point> run_wlop(std::vector<Point> p, double h)
 {
   std::vector<Point> out;
   CGAL::wlop_simplify_and_regularize_point_set<Tag>(p, std::back_inserter(out),
-    CGAL::parameters::select_percentage(100.0).neighbor_radius(4.0 * h).number_of_iterations(35));
+                                                    CGAL::parameters::select_percentage(100.0).neighbor_radius(4.0 * h).number_of_iterations(35));
   return out;
 }
 
@@ -240,26 +239,27 @@ static std::vector<Point> run_rimls(const std::vector<Point>& p, unsigned k, boo
     std::ofstream f(script);
     f << "<!DOCTYPE FilterScript>\n<FilterScript>\n"
          " <filter name=\"Compute normals for point sets\">\n"
-         "  <Param type=\"RichInt\" value=\"" << k << "\" name=\"K\"/>\n"
-         "  <Param type=\"RichInt\" value=\"0\" name=\"smoothIter\"/>\n"
-         "  <Param type=\"RichBool\" value=\"false\" name=\"flipFlag\"/>\n"
-         "  <Param type=\"RichPoint3f\" x=\"0\" y=\"0\" z=\"0\" name=\"viewPos\"/>\n"
-         " </filter>\n"
-         " <filter name=\"MLS projection (RIMLS)\">\n"
-         "  <Param type=\"RichMesh\" value=\"0\" name=\"ControlMesh\"/>\n"
-         "  <Param type=\"RichMesh\" value=\"0\" name=\"ProxyMesh\"/>\n"
-         "  <Param type=\"RichBool\" value=\"false\" name=\"SelectionOnly\"/>\n"
-         "  <Param type=\"RichFloat\" value=\"4\" name=\"FilterScale\"/>\n"
-         "  <Param type=\"RichFloat\" value=\"0.0001\" name=\"ProjectionAccuracy\"/>\n"
-         "  <Param type=\"RichInt\" value=\"15\" name=\"MaxProjectionIters\"/>\n"
-         "  <Param type=\"RichFloat\" value=\"0.75\" name=\"SigmaN\"/>\n"
-         "  <Param type=\"RichInt\" value=\"3\" name=\"MaxRefittingIters\"/>\n"
-         "  <Param type=\"RichInt\" value=\"0\" name=\"MaxSubdivisions\"/>\n"
-         "  <Param type=\"RichFloat\" value=\"10\" name=\"ThAngleInDegree\"/>\n"
-         " </filter>\n</FilterScript>\n";
+         "  <Param type=\"RichInt\" value=\""
+      << k << "\" name=\"K\"/>\n"
+              "  <Param type=\"RichInt\" value=\"0\" name=\"smoothIter\"/>\n"
+              "  <Param type=\"RichBool\" value=\"false\" name=\"flipFlag\"/>\n"
+              "  <Param type=\"RichPoint3f\" x=\"0\" y=\"0\" z=\"0\" name=\"viewPos\"/>\n"
+              " </filter>\n"
+              " <filter name=\"MLS projection (RIMLS)\">\n"
+              "  <Param type=\"RichMesh\" value=\"0\" name=\"ControlMesh\"/>\n"
+              "  <Param type=\"RichMesh\" value=\"0\" name=\"ProxyMesh\"/>\n"
+              "  <Param type=\"RichBool\" value=\"false\" name=\"SelectionOnly\"/>\n"
+              "  <Param type=\"RichFloat\" value=\"4\" name=\"FilterScale\"/>\n"
+              "  <Param type=\"RichFloat\" value=\"0.0001\" name=\"ProjectionAccuracy\"/>\n"
+              "  <Param type=\"RichInt\" value=\"15\" name=\"MaxProjectionIters\"/>\n"
+              "  <Param type=\"RichFloat\" value=\"0.75\" name=\"SigmaN\"/>\n"
+              "  <Param type=\"RichInt\" value=\"3\" name=\"MaxRefittingIters\"/>\n"
+              "  <Param type=\"RichInt\" value=\"0\" name=\"MaxSubdivisions\"/>\n"
+              "  <Param type=\"RichFloat\" value=\"10\" name=\"ThAngleInDegree\"/>\n"
+              " </filter>\n</FilterScript>\n";
   }
   const std::string cmd = "xvfb-run -a meshlabserver -i " + in + " -o " + out + " -s " + script +
-                          " >" + std::string(dir) + "/log.txt 2>&1";
+    " >" + std::string(dir) + "/log.txt 2>&1";
   std::vector<Point> result;
   if (std::system(cmd.c_str()) == 0) {
     std::ifstream f(out);
@@ -273,8 +273,6 @@ static std::vector<Point> run_rimls(const std::vector<Point>& p, unsigned k, boo
   ok = result.size() == p.size();
   return result;
 }
-
-
 
 // `true_normals` not empty: the normal_map holds jet normals (same k) oriented by
 // the side of the exact normals, as a scanner's viewpoints orient them.
@@ -305,8 +303,7 @@ static std::vector<Point> run_emd(std::vector<Point> p, unsigned k, bool algorit
     const std::size_t passes = s.emd_passes ? s.emd_passes : 3;
     const double tau = s.emd_tau > 0 ? s.emd_tau : 0.5;
     const std::size_t imfs = s.emd_imfs ? s.emd_imfs : 3;
-    CGAL::emd_smooth_point_set<Tag>(idx, k, EMD::parameters::number_of_passes(passes,
-      EMD::parameters::tau(tau, EMD::parameters::number_of_imfs(imfs, np))));
+    CGAL::emd_smooth_point_set<Tag>(idx, k, EMD::parameters::number_of_passes(passes, EMD::parameters::tau(tau, EMD::parameters::number_of_imfs(imfs, np))));
   } else {
     CGAL::emd_smooth_point_set<Tag>(idx, k, np);
   }
@@ -374,8 +371,8 @@ static Cad_metrics cad_metrics(const cad::Shape& shape, const std::vector<Point>
     for (std::size_t i = 0; i < n; ++i)
       pn[i] = Point_with_normal(out[i], Vector(0, 0, 0));
     CGAL::jet_estimate_normals<Tag>(pn, k,
-      CGAL::parameters::point_map(CGAL::First_of_pair_property_map<Point_with_normal>())
-        .normal_map(CGAL::Second_of_pair_property_map<Point_with_normal>()));
+                                    CGAL::parameters::point_map(CGAL::First_of_pair_property_map<Point_with_normal>())
+                                      .normal_map(CGAL::Second_of_pair_property_map<Point_with_normal>()));
     double sum = 0;
     for (std::size_t i = 0; i < n; ++i)
       if (fd[i] <= 2 * h) {
@@ -757,7 +754,7 @@ static std::string score_tables(const Options& o, const Score_results& R, unsign
   std::ostringstream md;
   md << "ScoreDenoise protocol (unit bounding sphere; CD and P2M × 10⁴; medians over " << o.seeds
      << " seeds; k = " << k << " for every method that takes k). The shapes are ours, not the "
-        "PU-Net test set of the published tables.\n\n";
+                               "PU-Net test set of the published tables.\n\n";
   std::vector<std::string> methods = {"noisy", "jet", "bilateral", "WLOP", "RIMLS", "EMD"};
   table_header(md, {"shape", "points", "σ"}, methods, " CD / P2M");
   std::map<std::size_t, std::map<double, std::map<std::string, std::vector<double>>>> mean_p2m, mean_cd;
@@ -835,29 +832,44 @@ int main(int argc, char** argv)
       o.seeds = 1;
       o.score = false;
       o.wlop = false;
-    } else if (a == "--shapes") o.shapes = parse_names(next());
-    else if (a == "--sigmas") o.sigmas = parse_list<double>(next());
-    else if (a == "--ks") o.ks = parse_list<unsigned>(next());
-    else if (a == "--seeds") o.seeds = std::size_t(std::atol(next().c_str()));
-    else if (a == "--points") o.points = std::size_t(std::atol(next().c_str()));
-    else if (a == "--score-points") o.score_points = parse_list<std::size_t>(next());
+    } else if (a == "--shapes")
+      o.shapes = parse_names(next());
+    else if (a == "--sigmas")
+      o.sigmas = parse_list<double>(next());
+    else if (a == "--ks")
+      o.ks = parse_list<unsigned>(next());
+    else if (a == "--seeds")
+      o.seeds = std::size_t(std::atol(next().c_str()));
+    else if (a == "--points")
+      o.points = std::size_t(std::atol(next().c_str()));
+    else if (a == "--score-points")
+      o.score_points = parse_list<std::size_t>(next());
     else if (a == "--protocol") {
       const std::string p = next();
       o.cad = p == "cad" || p == "both";
       o.score = p == "score" || p == "both";
-    } else if (a == "--no-rimls") o.rimls = false;
-    else if (a == "--no-wlop") o.wlop = false;
-    else if (a == "--no-alg1") o.alg1 = false;
-    else if (a == "--no-oriented") o.oriented = false;
-    else if (a == "--write-readme") o.readme = next();
-    else if (a == "--emd-passes") o.run.emd_passes = std::size_t(std::atol(next().c_str()));
-    else if (a == "--emd-tau") o.run.emd_tau = std::atof(next().c_str());
-    else if (a == "--emd-imfs") o.run.emd_imfs = std::size_t(std::atol(next().c_str()));
+    } else if (a == "--no-rimls")
+      o.rimls = false;
+    else if (a == "--no-wlop")
+      o.wlop = false;
+    else if (a == "--no-alg1")
+      o.alg1 = false;
+    else if (a == "--no-oriented")
+      o.oriented = false;
+    else if (a == "--write-readme")
+      o.readme = next();
+    else if (a == "--emd-passes")
+      o.run.emd_passes = std::size_t(std::atol(next().c_str()));
+    else if (a == "--emd-tau")
+      o.run.emd_tau = std::atof(next().c_str());
+    else if (a == "--emd-imfs")
+      o.run.emd_imfs = std::size_t(std::atol(next().c_str()));
     else {
       std::fprintf(stderr, "usage: %s [--quick] [--shapes a,b] [--sigmas 0.5,1] [--ks 15,30] [--seeds N]\n"
                            "  [--points N] [--protocol cad|score|both] [--score-points 10000,50000]\n"
                            "  [--no-rimls] [--no-wlop] [--no-alg1] [--no-oriented] [--write-readme FILE]\n"
-                           "  [--emd-passes N] [--emd-tau T] [--emd-imfs N]\n", argv[0]);
+                           "  [--emd-passes N] [--emd-tau T] [--emd-imfs N]\n",
+                   argv[0]);
       return 2;
     }
   }
@@ -874,7 +886,8 @@ int main(int argc, char** argv)
   if (o.score) {
     Score_results S;
     run_score(o, S, 15);
-    md << '\n' << score_tables(o, S, 15);
+    md << '\n'
+       << score_tables(o, S, 15);
   }
   if (!verdicts.empty()) {
     md << "\nTargets (worst case over the configurations; ratio ≤ 1 passes):\n\n| verdict | target | worst ratio | where |\n|---|---|---|---|\n";

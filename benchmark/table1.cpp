@@ -199,24 +199,50 @@ static Cloud make_cad_cloud(std::size_t n, unsigned seed)
     const double u = U(rng), v = U(rng);
     double x = 0, y = 0, z = 0;
     switch (f) {
-    case 0: x = u * X; y = v * Y; z = 0; break;
+    case 0:
+      x = u * X;
+      y = v * Y;
+      z = 0;
+      break;
     case 1:
-      x = u * X; y = v * Y; z = Z;
+      x = u * X;
+      y = v * Y;
+      z = Z;
       if ((x - cx) * (x - cx) + (y - cy) * (y - cy) < R * R)
         continue; // rejection: the disk under the boss
       break;
-    case 2: x = u * X; y = 0; z = v * Z; break;
-    case 3: x = u * X; y = Y; z = v * Z; break;
-    case 4: x = 0; y = u * Y; z = v * Z; break;
-    case 5: x = X; y = u * Y; z = v * Z; break;
+    case 2:
+      x = u * X;
+      y = 0;
+      z = v * Z;
+      break;
+    case 3:
+      x = u * X;
+      y = Y;
+      z = v * Z;
+      break;
+    case 4:
+      x = 0;
+      y = u * Y;
+      z = v * Z;
+      break;
+    case 5:
+      x = X;
+      y = u * Y;
+      z = v * Z;
+      break;
     case 6: {
       const double a = 2 * M_PI * u;
-      x = cx + R * std::cos(a); y = cy + R * std::sin(a); z = Z + v * H;
+      x = cx + R * std::cos(a);
+      y = cy + R * std::sin(a);
+      z = Z + v * H;
       break;
     }
     default: {
       const double a = 2 * M_PI * u, r = R * std::sqrt(v);
-      x = cx + r * std::cos(a); y = cy + r * std::sin(a); z = Z + H;
+      x = cx + r * std::cos(a);
+      y = cy + r * std::sin(a);
+      z = Z + H;
       break;
     }
     }
@@ -406,7 +432,8 @@ static std::string pass_fail(bool ok) { return ok ? "PASS" : "FAIL"; }
 static int table1_main(int runs, const std::vector<long>& row_ids, long max_points, bool bilateral)
 {
   std::printf("\nTable 1 rows: synthetic box-with-boss clouds of #P points, noise 0.25 h, "
-              "Parallel_tag, median of %d runs (each row in its own child process)\n", runs);
+              "Parallel_tag, median of %d runs (each row in its own child process)\n",
+              runs);
   std::printf("Columns (seconds):\n"
               "  SM    = compute_structure_measure() alone (incl. its own kNN + local frames)\n"
               "  LB    = point_set_laplacian_matrix(), isotropic, alone (incl. its own kNN + frames)\n"
@@ -425,7 +452,11 @@ static int table1_main(int runs, const std::vector<long>& row_ids, long max_poin
   std::printf("%-10s %7s %3s %3s | %7s %7s %7s %7s %7s | %7s %7s %7s %7s | %6s %6s %6s %6s %6s | %6s %6s %6s | %6s\n",
               "Fig", "#P", "IMF", "NB", "SM", "LB", "LBD", "EMD", "Total", "pSM", "pLB", "pEMD",
               "pTotal", "x", "Resyn", "Rec", "norm", "cgalN", "jet", "/jet", "/bil", "MiB");
-  struct Summary { long n; double total, paper, resynth; };
+  struct Summary
+  {
+    long n;
+    double total, paper, resynth;
+  };
   std::vector<Summary> summary;
   for (std::size_t r = 0; r < sizeof(table1_rows) / sizeof(table1_rows[0]); ++r) {
     const Row& row = table1_rows[r];
@@ -498,10 +529,17 @@ static double slope(const std::vector<double>& x, const std::vector<double>& y)
 {
   const std::size_t m = x.size();
   double mx = 0, my = 0;
-  for (std::size_t i = 0; i < m; ++i) { mx += x[i]; my += y[i]; }
-  mx /= double(m); my /= double(m);
+  for (std::size_t i = 0; i < m; ++i) {
+    mx += x[i];
+    my += y[i];
+  }
+  mx /= double(m);
+  my /= double(m);
   double sxy = 0, sxx = 0;
-  for (std::size_t i = 0; i < m; ++i) { sxy += (x[i] - mx) * (y[i] - my); sxx += (x[i] - mx) * (x[i] - mx); }
+  for (std::size_t i = 0; i < m; ++i) {
+    sxy += (x[i] - mx) * (y[i] - my);
+    sxx += (x[i] - mx) * (x[i] - mx);
+  }
   return sxy / sxx;
 }
 
@@ -553,7 +591,10 @@ static int scaling_main(int runs, int large_runs, std::vector<long> sizes, long 
     std::fflush(stdout);
     lx.push_back(std::log(double(n)));
     ly.push_back(std::log(te));
-    time_at[n] = te; jet_at[n] = tj; ratio_at[n] = median(ratios); mem_at[n] = mem;
+    time_at[n] = te;
+    jet_at[n] = tj;
+    ratio_at[n] = median(ratios);
+    mem_at[n] = mem;
   }
   if (lx.size() >= 2)
     std::printf("\nGrowth exponent (least-squares slope of log time vs log n over %zu sizes): %.3f\n",
@@ -590,13 +631,20 @@ int main(int argc, char** argv)
   long max_points = 0;
   for (int a = 1; a < argc; ++a) {
     const std::string arg = argv[a];
-    if (arg == "--runs" && a + 1 < argc) runs = std::max(1, std::atoi(argv[++a]));
-    else if (arg == "--large-runs" && a + 1 < argc) large_runs = std::max(1, std::atoi(argv[++a]));
-    else if (arg == "--rows" && a + 1 < argc) rows = parse_list(argv[++a]);
-    else if (arg == "--sizes" && a + 1 < argc) sizes = parse_list(argv[++a]);
-    else if (arg == "--max-points" && a + 1 < argc) max_points = std::atol(argv[++a]);
-    else if (arg == "--scaling") scaling = true;
-    else if (arg == "--no-bilateral") bilateral = false;
+    if (arg == "--runs" && a + 1 < argc)
+      runs = std::max(1, std::atoi(argv[++a]));
+    else if (arg == "--large-runs" && a + 1 < argc)
+      large_runs = std::max(1, std::atoi(argv[++a]));
+    else if (arg == "--rows" && a + 1 < argc)
+      rows = parse_list(argv[++a]);
+    else if (arg == "--sizes" && a + 1 < argc)
+      sizes = parse_list(argv[++a]);
+    else if (arg == "--max-points" && a + 1 < argc)
+      max_points = std::atol(argv[++a]);
+    else if (arg == "--scaling")
+      scaling = true;
+    else if (arg == "--no-bilateral")
+      bilateral = false;
     else {
       std::printf("usage: %s [--runs N] [--rows 1,2,..] [--max-points P] [--no-bilateral]\n"
                   "       %s --scaling [--runs N] [--large-runs N] [--sizes n1,n2,..] [--max-points P]\n",
@@ -609,8 +657,6 @@ int main(int argc, char** argv)
               obt ? obt : "(unset)", EMD::internal::openblas_threads(), sysconf(_SC_NPROCESSORS_ONLN));
   for (const std::string& lib : loaded_blas())
     std::printf("loaded: %s\n", lib.c_str());
-  std::printf("solver kernels: %s\n", EMD::internal::has_avx2_fma()
-                                         ? "AVX2 + FMA build, chosen at run time"
-                                         : "the build of this program's compiler flags (no run-time choice)");
+  std::printf("solver kernels: %s\n", EMD::internal::has_avx2_fma() ? "AVX2 + FMA build, chosen at run time" : "the build of this program's compiler flags (no run-time choice)");
   return scaling ? scaling_main(runs, large_runs, sizes, max_points) : table1_main(runs, rows, max_points, bilateral);
 }

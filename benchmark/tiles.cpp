@@ -124,15 +124,22 @@ int main(int argc, char** argv)
   bool scale_only = false;
   for (int a = 1; a < argc; ++a) {
     const std::string arg = argv[a];
-    if (arg == "--points" && a + 1 < argc) n = std::size_t(std::atof(argv[++a]));
-    else if (arg == "--tile-size" && a + 1 < argc) tile = std::size_t(std::atof(argv[++a]));
-    else if (arg == "--halos" && a + 1 < argc) halos = parse_list(argv[++a]);
-    else if (arg == "--noise-level-in-h" && a + 1 < argc) noise_in_h = std::atof(argv[++a]);
-    else if (arg == "--sizes" && a + 1 < argc) sizes = parse_list(argv[++a]);
-    else if (arg == "--scale-only") scale_only = true;
+    if (arg == "--points" && a + 1 < argc)
+      n = std::size_t(std::atof(argv[++a]));
+    else if (arg == "--tile-size" && a + 1 < argc)
+      tile = std::size_t(std::atof(argv[++a]));
+    else if (arg == "--halos" && a + 1 < argc)
+      halos = parse_list(argv[++a]);
+    else if (arg == "--noise-level-in-h" && a + 1 < argc)
+      noise_in_h = std::atof(argv[++a]);
+    else if (arg == "--sizes" && a + 1 < argc)
+      sizes = parse_list(argv[++a]);
+    else if (arg == "--scale-only")
+      scale_only = true;
     else {
       std::printf("usage: %s [--points N] [--tile-size T] [--halos h1,h2,..] [--noise-level-in-h S] "
-                  "[--scale-only --sizes n1,n2,..]\n", argv[0]);
+                  "[--scale-only --sizes n1,n2,..]\n",
+                  argv[0]);
       return arg == "--help" ? 0 : 1;
     }
   }
@@ -163,7 +170,10 @@ int main(int argc, char** argv)
       const cad::V3 v(q.x(), q.y(), q.z());
       const double d2 = std::pow(part.distance(v), 2);
       s += d2;
-      if (part.feature_distance(v) < 2 * h) { sb += d2; ++nb; }
+      if (part.feature_distance(v) < 2 * h) {
+        sb += d2;
+        ++nb;
+      }
     }
     return std::make_pair(std::sqrt(s / double(p.size())) / h, std::sqrt(sb / double(std::max<std::size_t>(nb, 1))) / h);
   };
@@ -211,7 +221,11 @@ int main(int argc, char** argv)
       const double d2 = CGAL::squared_distance(whole[i], tiled[i]);
       s += d2;
       mx = std::max(mx, d2);
-      if (near_border[i]) { sb += d2; mb = std::max(mb, d2); ++nb; }
+      if (near_border[i]) {
+        sb += d2;
+        mb = std::max(mb, d2);
+        ++nb;
+      }
     }
     const auto et = rms_to_surface(tiled);
     std::printf("%8.0f | %9.4f %9.4f | %9.4f %9.4f | %9.4f %9.4f | %7.1f %9.0f\n", halo, std::sqrt(s / double(n)) / h,

@@ -79,11 +79,10 @@ int main(int argc, char** argv)
   try {
     // The decomposition of the input, for inspection.
     if (points.has_normal_map()) // use the input's normals, when it has some
-      decomposition.compute(points, k, EMD::parameters::number_of_imfs(3,
-        CGAL::parameters::point_map(points.point_map()).normal_map(points.normal_map())));
+      decomposition.compute(points, k, EMD::parameters::number_of_imfs(3, CGAL::parameters::point_map(points.point_map()).normal_map(points.normal_map())));
     else
       decomposition.compute(points, k,
-        EMD::parameters::number_of_imfs(3, CGAL::parameters::point_map(points.point_map())));
+                            EMD::parameters::number_of_imfs(3, CGAL::parameters::point_map(points.point_map())));
     const std::vector<double> residue = decomposition.residue();
 
     // Per-point scalar properties, then the new positions.
@@ -107,10 +106,9 @@ int main(int argc, char** argv)
     std::cout << "Denoising" << std::endl;
     const bool done = points.has_normal_map()
       ? CGAL::emd_smooth_point_set<Concurrency_tag>(points, k,
-          CGAL::parameters::point_map(points.point_map()).normal_map(points.normal_map())
-            .callback(progress))
+                                                    CGAL::parameters::point_map(points.point_map()).normal_map(points.normal_map()).callback(progress))
       : CGAL::emd_smooth_point_set<Concurrency_tag>(points, k,
-          CGAL::parameters::point_map(points.point_map()).callback(progress));
+                                                    CGAL::parameters::point_map(points.point_map()).callback(progress));
     if (!done)
       return EXIT_FAILURE;
     if (points.has_normal_map()) // the input's normals no longer fit the moved points

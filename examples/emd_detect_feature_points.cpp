@@ -49,7 +49,7 @@ int main(int argc, char** argv)
   std::vector<std::size_t> features;
   try {
     CGAL::emd_detect_feature_points<Concurrency_tag>(points, k, std::back_inserter(features),
-      CGAL::parameters::point_map(points.point_map()));
+                                                     CGAL::parameters::point_map(points.point_map()));
   } catch (const std::exception& e) {
     std::cerr << "Error: " << e.what() << std::endl;
     return EXIT_FAILURE;

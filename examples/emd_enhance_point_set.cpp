@@ -56,8 +56,7 @@ int main(int argc, char** argv)
   EMD::Point_set_mode_decomposition<Concurrency_tag> decomposition;
   try {
     auto t0 = std::chrono::steady_clock::now();
-    decomposition.compute(points, k, EMD::parameters::number_of_imfs(3,
-                                       CGAL::parameters::point_map(points.point_map())));
+    decomposition.compute(points, k, EMD::parameters::number_of_imfs(3, CGAL::parameters::point_map(points.point_map())));
     auto t1 = std::chrono::steady_clock::now();
     std::cout << "decomposition into " << decomposition.number_of_imfs() << " IMFs: "
               << std::chrono::duration<double>(t1 - t0).count() << " s" << std::endl;
@@ -66,7 +65,7 @@ int main(int argc, char** argv)
     t1 = std::chrono::steady_clock::now();
     std::cout << "factorisation for re-synthesis: "
               << std::chrono::duration<double>(t1 - t0).count() << " s" << std::endl;
-    const std::vector<std::pair<const char*, std::vector<double> > > edits = {
+    const std::vector<std::pair<const char*, std::vector<double>>> edits = {
       {"emd_smoothed.ply", {0, 0, 0}}, {"emd_original.ply", {1, 1, 1}}, {"emd_enhanced.ply", {2, 1, 1}}};
     for (const auto& edit : edits) {
       t0 = std::chrono::steady_clock::now();

@@ -16,7 +16,7 @@ int main()
   std::vector<std::size_t> indices(20);
   std::vector<double> D(20);
   CGAL::compute_structure_measure<CGAL::Parallel_tag>(indices, 10,
-    CGAL::Point_set_EMD_3::parameters::structure_measure_map(CGAL::make_property_map(D))
-      .point_map(CGAL::make_property_map(points)));
+                                                      CGAL::Point_set_EMD_3::parameters::structure_measure_map(CGAL::make_property_map(D))
+                                                        .point_map(CGAL::make_property_map(points)));
   return 0;
 }

@@ -22,7 +22,7 @@ static void test_feature_points()
   Indexed_cloud c(noisy_cube(side, 0.05, 0.1 * h, 17));
   std::vector<std::size_t> features;
   CGAL::emd_detect_feature_points<CGAL::Sequential_tag>(c.indices, k, std::back_inserter(features),
-    CGAL::parameters::point_map(c.point_map()));
+                                                        CGAL::parameters::point_map(c.point_map()));
   std::size_t near_edges = 0, corners_found = 0;
   for (std::size_t i : features)
     if (distance_to_cube_edges(c.points[i], side) < 2 * h)
@@ -66,9 +66,8 @@ static void test_no_feature_points_on_smooth_shapes()
       Indexed_cloud c(pwn);
       std::vector<std::size_t> features;
       CGAL::emd_detect_feature_points<CGAL::Sequential_tag>(c.indices, k, std::back_inserter(features),
-        CGAL::parameters::point_map(c.point_map()));
-      check(features.size() <= 2, std::string("  ") + name + ", sigma = " + std::to_string(sigma).substr(0, 3) +
-            " h, " + std::to_string(c.size()) + " points: at most 2 feature points", double(features.size()));
+                                                            CGAL::parameters::point_map(c.point_map()));
+      check(features.size() <= 2, std::string("  ") + name + ", sigma = " + std::to_string(sigma).substr(0, 3) + " h, " + std::to_string(c.size()) + " points: at most 2 feature points", double(features.size()));
     }
 }
 
@@ -89,7 +88,7 @@ static void test_enhancement()
   auto enhanced = [&](std::vector<double> phi) {
     Indexed_cloud c(pwn);
     CGAL::emd_enhance_point_set<CGAL::Sequential_tag>(c.indices, k,
-      EMD::parameters::scaling_coefficients(phi, CGAL::parameters::point_map(c.point_map())));
+                                                      EMD::parameters::scaling_coefficients(phi, CGAL::parameters::point_map(c.point_map())));
     return rms_to_sphere(c.points);
   };
   const double keep = enhanced({1.0, 1.0}), remove = enhanced({0.0, 0.0}),
@@ -103,17 +102,17 @@ static void test_enhancement()
   Indexed_cloud c(pwn);
   try {
     CGAL::emd_enhance_point_set<CGAL::Sequential_tag>(c.indices, k,
-      EMD::parameters::scaling_coefficients(std::vector<double>{std::nan(""), 1.0},
-                                            CGAL::parameters::point_map(c.point_map())));
+                                                      EMD::parameters::scaling_coefficients(std::vector<double>{std::nan(""), 1.0},
+                                                                                            CGAL::parameters::point_map(c.point_map())));
   } catch (const EMD::Invalid_input&) {
     thrown = true;
   }
   check(thrown && c.points == base.points, "NaN coefficient: Invalid_input, points unchanged");
   int calls = 0;
   const bool done = CGAL::emd_enhance_point_set<CGAL::Sequential_tag>(c.indices, k,
-    EMD::parameters::scaling_coefficients(std::vector<double>{2.0, 1.0},
-      CGAL::parameters::point_map(c.point_map())
-        .callback(std::function<bool(double)>([&](double) { return ++calls < 3; }))));
+                                                                      EMD::parameters::scaling_coefficients(std::vector<double>{2.0, 1.0},
+                                                                                                            CGAL::parameters::point_map(c.point_map())
+                                                                                                              .callback(std::function<bool(double)>([&](double) { return ++calls < 3; }))));
   check(!done && c.points == base.points, "cancelled emd_enhance_point_set: false, points unchanged");
 }
 

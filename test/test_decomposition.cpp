@@ -42,8 +42,7 @@ static void test_exactness_and_reconstruction()
                          EMD::Decomposition_algorithm::FEATURE_PRESERVING_EMD}) {
     const bool fp = algorithm == EMD::Decomposition_algorithm::FEATURE_PRESERVING_EMD;
     Decomposition d;
-    d.compute(c.indices, k, EMD::parameters::decomposition_algorithm(algorithm,
-      EMD::parameters::number_of_imfs(4, CGAL::parameters::point_map(c.point_map()))));
+    d.compute(c.indices, k, EMD::parameters::decomposition_algorithm(algorithm, EMD::parameters::number_of_imfs(4, CGAL::parameters::point_map(c.point_map()))));
     check(d.number_of_imfs() == 4, fp ? "Alg. 2: 4 IMFs extracted" : "Alg. 1: 4 IMFs extracted",
           double(d.number_of_imfs()));
     std::vector<double> sum = d.residue();
@@ -53,8 +52,7 @@ static void test_exactness_and_reconstruction()
         sum[j] += h_i[j];
     }
     const double err = max_abs_difference(sum, d.signal()) / max_abs(d.signal());
-    check(err < 1e-12, fp ? "Alg. 2: sum of IMFs + residue = f (rel.)"
-                          : "Alg. 1: sum of IMFs + residue = f (rel.)", err);
+    check(err < 1e-12, fp ? "Alg. 2: sum of IMFs + residue = f (rel.)" : "Alg. 1: sum of IMFs + residue = f (rel.)", err);
     if (!fp) {
       bool sifted = false;
       for (std::size_t it : d.sifting_iterations())
@@ -71,11 +69,11 @@ static void test_exactness_and_reconstruction()
   }
   Indexed_cloud sphere(sample_sphere(5000, 1.0));
   Decomposition d = CGAL::emd_decompose_point_set<CGAL::Sequential_tag>(sphere.indices, k,
-    CGAL::parameters::point_map(sphere.point_map()));
+                                                                        CGAL::parameters::point_map(sphere.point_map()));
   Decomposition same;
   same.compute(sphere.indices, k, CGAL::parameters::point_map(sphere.point_map()));
   check(d.number_of_imfs() == same.number_of_imfs() &&
-        max_abs_difference(d.residue(), same.residue()) == 0,
+          max_abs_difference(d.residue(), same.residue()) == 0,
         "one-shot emd_decompose_point_set == Point_set_mode_decomposition::compute");
   const double move = rms_move(to_points(d.reconstruct(d.signal())), sphere.points) / d.spacing();
   check(move < 0.05, "f' = f: RMS displacement < 0.05 h on a clean sphere", move);
@@ -99,8 +97,9 @@ static void test_enhancement_energy()
     std::vector<Point> p = to_points(d.reconstruct(d.synthesize({phi1, 1.0})));
     std::vector<double> f(p.size());
     CGAL::compute_laplacian_signal<CGAL::Sequential_tag>(c.indices, k,
-      EMD::parameters::signal_map(CGAL::make_property_map(f))
-        .point_map(CGAL::make_property_map(p)).normal_map(c.normal_map()));
+                                                         EMD::parameters::signal_map(CGAL::make_property_map(f))
+                                                           .point_map(CGAL::make_property_map(p))
+                                                           .normal_map(c.normal_map()));
     double dot = 0;
     for (std::size_t i = 0; i < f.size(); ++i)
       dot += f[i] * h1[i];
@@ -122,13 +121,13 @@ static void test_cancel_and_bad_input()
   const std::vector<Point> before = c.points;
   int calls = 0;
   const bool done = CGAL::emd_smooth_point_set<CGAL::Sequential_tag>(c.indices, k,
-    CGAL::parameters::point_map(c.point_map())
-      .callback(std::function<bool(double)>([&](double) { return ++calls < 5; })));
+                                                                     CGAL::parameters::point_map(c.point_map())
+                                                                       .callback(std::function<bool(double)>([&](double) { return ++calls < 5; })));
   check(!done && before == c.points, "cancelled emd_smooth_point_set: false, points unchanged");
   bool thrown = false;
   try {
     CGAL::emd_smooth_point_set<CGAL::Sequential_tag>(c.indices, k,
-      EMD::parameters::gamma(-1.0, CGAL::parameters::point_map(c.point_map())));
+                                                     EMD::parameters::gamma(-1.0, CGAL::parameters::point_map(c.point_map())));
   } catch (const EMD::Invalid_input& e) {
     thrown = true;
     std::cout << "    (" << e.what() << ")" << std::endl;
@@ -137,7 +136,7 @@ static void test_cancel_and_bad_input()
   thrown = false;
   try {
     CGAL::emd_smooth_point_set<CGAL::Sequential_tag>(c.indices, 1,
-      CGAL::parameters::point_map(c.point_map()));
+                                                     CGAL::parameters::point_map(c.point_map()));
   } catch (const EMD::Invalid_input&) {
     thrown = true;
   }
@@ -146,7 +145,7 @@ static void test_cancel_and_bad_input()
     thrown = false;
     try {
       CGAL::emd_smooth_point_set<CGAL::Sequential_tag>(c.indices, k,
-        EMD::parameters::noise_level(bad, CGAL::parameters::point_map(c.point_map())));
+                                                       EMD::parameters::noise_level(bad, CGAL::parameters::point_map(c.point_map())));
     } catch (const EMD::Invalid_input& e) {
       thrown = true;
       std::cout << "    (" << e.what() << ")" << std::endl;
@@ -178,8 +177,7 @@ static void test_noise_level()
   add_gaussian_noise(pwn, 0.01, 9);
   Indexed_cloud c(pwn);
   EMD::Point_set_mode_decomposition<CGAL::Sequential_tag> d;
-  d.compute(c.indices, k, EMD::parameters::noise_level(0.0123,
-    EMD::parameters::feature_aware_laplacian(true, CGAL::parameters::point_map(c.point_map()))));
+  d.compute(c.indices, k, EMD::parameters::noise_level(0.0123, EMD::parameters::feature_aware_laplacian(true, CGAL::parameters::point_map(c.point_map()))));
   check(d.noise_level() == 0.0123, "  the user's noise_level is the one used");
 }
 

@@ -46,9 +46,9 @@ static void compare(const Shape& shape, double sigma_in_h, bool has_features)
   add_gaussian_noise(noisy, sigma_in_h * h, 13);
   Indexed_cloud jet(noisy), alg2(noisy), alg1(noisy);
   CGAL::jet_smooth_point_set<Tag>(jet.indices, k,
-    CGAL::parameters::point_map(jet.point_map()));
+                                  CGAL::parameters::point_map(jet.point_map()));
   CGAL::emd_smooth_point_set<Tag>(alg2.indices, k,
-    CGAL::parameters::point_map(alg2.point_map()));
+                                  CGAL::parameters::point_map(alg2.point_map()));
   const auto report = [&](const std::vector<Point>& p) {
     return rms_distance_report(shape.clean, p, shape.surface, shape.features, 2 * h);
   };
@@ -62,8 +62,8 @@ static void compare(const Shape& shape, double sigma_in_h, bool has_features)
     return;
   }
   CGAL::emd_smooth_point_set<Tag>(alg1.indices, k,
-    EMD::parameters::decomposition_algorithm(EMD::Decomposition_algorithm::MESH_FREE_EMD,
-                                             CGAL::parameters::point_map(alg1.point_map())));
+                                  EMD::parameters::decomposition_algorithm(EMD::Decomposition_algorithm::MESH_FREE_EMD,
+                                                                           CGAL::parameters::point_map(alg1.point_map())));
   const Rms_report r1 = report(alg1.points);
   std::cout << "; Alg. 1 " << r1.all / h << " | " << r1.band / h << std::endl;
   check(r2.band < rj.band, "  beats jet within 2 h of the edges (emd / jet)", r2.band / rj.band);
@@ -136,11 +136,10 @@ static Cad_run cad_run(const cad::Shape& shape, std::size_t n, double sigma, uns
     std::vector<Point> jet = noisy, emd = noisy, a1 = noisy;
     CGAL::jet_smooth_point_set<Tag>(jet, kk);
     CGAL::emd_smooth_point_set<Tag>(emd, kk);
-    Cad_run r{cad_rms(shape, noisy, h), cad_rms(shape, jet, h), cad_rms(shape, bilateral(noisy, kk), h),
-              cad_rms(shape, emd, h), {std::nan(""), std::nan("")}};
+    Cad_run r{cad_rms(shape, noisy, h), cad_rms(shape, jet, h), cad_rms(shape, bilateral(noisy, kk), h), cad_rms(shape, emd, h), {std::nan(""), std::nan("")}};
     if (alg1) {
       CGAL::emd_smooth_point_set<Tag>(a1, kk,
-        EMD::parameters::decomposition_algorithm(EMD::Decomposition_algorithm::MESH_FREE_EMD));
+                                      EMD::parameters::decomposition_algorithm(EMD::Decomposition_algorithm::MESH_FREE_EMD));
       r.alg1 = cad_rms(shape, a1, h);
     }
     runs.push_back(r);
@@ -224,8 +223,7 @@ static void thin_plate_with_oriented_normals()
       if (pn[i].second * given[i].second < 0)
         pn[i].second = -pn[i].second;
     CGAL::emd_smooth_point_set<Tag>(pn, k, CGAL::parameters::point_map(pm).normal_map(nm));
-    CGAL::emd_smooth_point_set<Tag>(given, k, EMD::parameters::use_given_normals(true,
-                                                CGAL::parameters::point_map(pm).normal_map(nm)));
+    CGAL::emd_smooth_point_set<Tag>(given, k, EMD::parameters::use_given_normals(true, CGAL::parameters::point_map(pm).normal_map(nm)));
     noisy.push_back(cad_rms(plate, p, h).all);
     jet.push_back(cad_rms(plate, j, h).all);
     bil.push_back(cad_rms(plate, bilateral(p, k), h).all);

@@ -19,7 +19,10 @@ namespace EMD = CGAL::Point_set_EMD_3;
 
 static const unsigned int k = 15;
 
-struct Plane_errors { double quadratic, linear, smooth_rms; };
+struct Plane_errors
+{
+  double quadratic, linear, smooth_rms;
+};
 
 // L(x² + y²) = 4, L(linear) = 0 and L(sin x cos y) = -2 sin x cos y at interior points.
 static Plane_errors plane_errors(double spacing)
@@ -28,7 +31,7 @@ static Plane_errors plane_errors(double spacing)
   Indexed_cloud c(sample_plane_grid(n, n, spacing, 0.6, 7));
   const Eigen::SparseMatrix<double> L =
     CGAL::point_set_laplacian_matrix<CGAL::Sequential_tag>(c.indices, k,
-      CGAL::parameters::point_map(c.point_map()));
+                                                           CGAL::parameters::point_map(c.point_map()));
   Eigen::VectorXd q(c.size()), lin(c.size()), s(c.size());
   for (std::size_t i = 0; i < c.size(); ++i) {
     const double x = c.points[i].x(), y = c.points[i].y();
@@ -58,7 +61,7 @@ static double sphere_rms_error(std::size_t n)
   Indexed_cloud c(sample_sphere(n, 1.0));
   const Eigen::SparseMatrix<double> L =
     CGAL::point_set_laplacian_matrix<CGAL::Sequential_tag>(c.indices, k,
-      CGAL::parameters::point_map(c.point_map()));
+                                                           CGAL::parameters::point_map(c.point_map()));
   Eigen::VectorXd z(c.size());
   for (std::size_t i = 0; i < c.size(); ++i)
     z[i] = c.points[i].z();
@@ -93,8 +96,8 @@ static std::vector<double> structure_measure(Indexed_cloud& c)
 {
   std::vector<double> D(c.size(), -1.0);
   CGAL::compute_structure_measure<CGAL::Sequential_tag>(c.indices, k,
-    EMD::parameters::structure_measure_map(CGAL::make_property_map(D))
-      .point_map(c.point_map()));
+                                                        EMD::parameters::structure_measure_map(CGAL::make_property_map(D))
+                                                          .point_map(c.point_map()));
   return D;
 }
 
@@ -118,11 +121,20 @@ static void test_structure_measure()
     for (int a = 0; a < 3; ++a)
       if (std::abs(std::abs(p[a]) - 0.5 * side) < 1e-9)
         ++on_faces;
-    if (on_faces == 3) { corner += D[i]; ++nc; }
-    else if (on_faces == 2) { edge += D[i]; ++ne; }
-    else if (distance_to_cube_edges(p, side) > 3.5 * spacing) { face += D[i]; ++nf; }
+    if (on_faces == 3) {
+      corner += D[i];
+      ++nc;
+    } else if (on_faces == 2) {
+      edge += D[i];
+      ++ne;
+    } else if (distance_to_cube_edges(p, side) > 3.5 * spacing) {
+      face += D[i];
+      ++nf;
+    }
   }
-  face /= double(nf); edge /= double(ne); corner /= double(nc);
+  face /= double(nf);
+  edge /= double(ne);
+  corner /= double(nc);
   check(nc == 8 && ne > 0 && nf > 0, "cube: corners, edges and faces sampled", double(nc));
   check(dmin >= 0 && dmax <= 1, "cube: D in [0, 1]", dmax);
   check(face < 0.01, "cube: mean D on faces (> 3.5 h from edges) ~ 0", face);
@@ -139,11 +151,12 @@ static double apex_signal(bool convex, bool with_normals)
   std::vector<double> f(c.size(), 0.0);
   if (with_normals)
     CGAL::compute_laplacian_signal<CGAL::Sequential_tag>(c.indices, k,
-      EMD::parameters::signal_map(CGAL::make_property_map(f))
-        .point_map(c.point_map()).normal_map(c.normal_map()));
+                                                         EMD::parameters::signal_map(CGAL::make_property_map(f))
+                                                           .point_map(c.point_map())
+                                                           .normal_map(c.normal_map()));
   else
     CGAL::compute_laplacian_signal<CGAL::Sequential_tag>(c.indices, k,
-      EMD::parameters::signal_map(CGAL::make_property_map(f)).point_map(c.point_map()));
+                                                         EMD::parameters::signal_map(CGAL::make_property_map(f)).point_map(c.point_map()));
   std::size_t apex = 0;
   for (std::size_t i = 0; i < c.size(); ++i)
     if (c.points[i].x() * c.points[i].x() + c.points[i].y() * c.points[i].y() <
@@ -169,7 +182,7 @@ static void test_signal_sign()
   Indexed_cloud sphere(sample_sphere(6000, 2.0));
   std::vector<double> f(sphere.size());
   CGAL::compute_laplacian_signal<CGAL::Sequential_tag>(sphere.indices, k,
-    EMD::parameters::signal_map(CGAL::make_property_map(f)).point_map(sphere.point_map()));
+                                                       EMD::parameters::signal_map(CGAL::make_property_map(f)).point_map(sphere.point_map()));
   double mean = std::accumulate(f.begin(), f.end(), 0.0) / double(f.size());
   check(std::abs(mean + 1.0) < 0.01, "sphere R=2, estimated normals: mean f ~ -2/R = -1", mean);
 }
@@ -184,16 +197,16 @@ static void test_normals_against_jet()
   // What CGAL computes on the same input.
   std::vector<Point_with_normal> cgal = pwn;
   CGAL::jet_estimate_normals<CGAL::Sequential_tag>(cgal, k,
-    CGAL::parameters::point_map(CGAL::First_of_pair_property_map<Point_with_normal>())
-      .normal_map(CGAL::Second_of_pair_property_map<Point_with_normal>()));
+                                                   CGAL::parameters::point_map(CGAL::First_of_pair_property_map<Point_with_normal>())
+                                                     .normal_map(CGAL::Second_of_pair_property_map<Point_with_normal>()));
   // mst_orient_normals reorders its range: orient a copy that remembers the index.
   typedef std::tuple<Point, Vector, std::size_t> Item;
   std::vector<Item> items;
   for (std::size_t i = 0; i < cgal.size(); ++i)
     items.emplace_back(cgal[i].first, cgal[i].second, i);
   CGAL::mst_orient_normals(items, k,
-    CGAL::parameters::point_map(CGAL::Nth_of_tuple_property_map<0, Item>())
-      .normal_map(CGAL::Nth_of_tuple_property_map<1, Item>()));
+                           CGAL::parameters::point_map(CGAL::Nth_of_tuple_property_map<0, Item>())
+                             .normal_map(CGAL::Nth_of_tuple_property_map<1, Item>()));
   std::vector<Vector> jet(c.size());
   for (const Item& it : items)
     jet[std::get<2>(it)] = std::get<1>(it);
@@ -205,10 +218,11 @@ static void test_normals_against_jet()
 
   std::vector<double> f_estimated(c.size()), f_given(c.size());
   CGAL::compute_laplacian_signal<CGAL::Sequential_tag>(c.indices, k,
-    EMD::parameters::signal_map(CGAL::make_property_map(f_estimated)).point_map(c.point_map()));
+                                                       EMD::parameters::signal_map(CGAL::make_property_map(f_estimated)).point_map(c.point_map()));
   CGAL::compute_laplacian_signal<CGAL::Sequential_tag>(c.indices, k,
-    EMD::parameters::signal_map(CGAL::make_property_map(f_given))
-      .point_map(c.point_map()).normal_map(CGAL::make_property_map(jet)));
+                                                       EMD::parameters::signal_map(CGAL::make_property_map(f_given))
+                                                         .point_map(c.point_map())
+                                                         .normal_map(CGAL::make_property_map(jet)));
   const double diff = max_abs_difference(f_estimated, f_given) / max_abs(f_given);
   check(diff < 1e-6, "signal without normal_map == signal with CGAL's jet normals (rel.)", diff);
 }
@@ -220,20 +234,20 @@ static void test_sequential_equals_parallel()
   Indexed_cloud c(noisy_cube(2.0, 0.05, 0.02, 5));
   std::vector<double> Ds(c.size()), Dp(c.size()), fs(c.size()), fp(c.size());
   CGAL::compute_structure_measure<CGAL::Sequential_tag>(c.indices, k,
-    EMD::parameters::structure_measure_map(CGAL::make_property_map(Ds)).point_map(c.point_map()));
+                                                        EMD::parameters::structure_measure_map(CGAL::make_property_map(Ds)).point_map(c.point_map()));
   CGAL::compute_structure_measure<CGAL::Parallel_tag>(c.indices, k,
-    EMD::parameters::structure_measure_map(CGAL::make_property_map(Dp)).point_map(c.point_map()));
+                                                      EMD::parameters::structure_measure_map(CGAL::make_property_map(Dp)).point_map(c.point_map()));
   check(max_abs_difference(Ds, Dp) == 0, "structure measure identical", max_abs_difference(Ds, Dp));
   const auto Ls = CGAL::point_set_laplacian_matrix<CGAL::Sequential_tag>(c.indices, k,
-    EMD::parameters::structure_measure_map(CGAL::make_property_map(Ds)).point_map(c.point_map()));
+                                                                         EMD::parameters::structure_measure_map(CGAL::make_property_map(Ds)).point_map(c.point_map()));
   const auto Lp = CGAL::point_set_laplacian_matrix<CGAL::Parallel_tag>(c.indices, k,
-    EMD::parameters::structure_measure_map(CGAL::make_property_map(Ds)).point_map(c.point_map()));
+                                                                       EMD::parameters::structure_measure_map(CGAL::make_property_map(Ds)).point_map(c.point_map()));
   const double dl = (Eigen::SparseMatrix<double>(Ls - Lp)).norm();
   check(Ls.nonZeros() == Lp.nonZeros() && dl == 0, "feature-aware Laplacian identical", dl);
   CGAL::compute_laplacian_signal<CGAL::Sequential_tag>(c.indices, k,
-    EMD::parameters::signal_map(CGAL::make_property_map(fs)).point_map(c.point_map()));
+                                                       EMD::parameters::signal_map(CGAL::make_property_map(fs)).point_map(c.point_map()));
   CGAL::compute_laplacian_signal<CGAL::Parallel_tag>(c.indices, k,
-    EMD::parameters::signal_map(CGAL::make_property_map(fp)).point_map(c.point_map()));
+                                                     EMD::parameters::signal_map(CGAL::make_property_map(fp)).point_map(c.point_map()));
   const double df = max_abs_difference(fs, fp) / max_abs(fs);
   check(df == 0, "signal identical", df);
 #else

@@ -27,15 +27,18 @@ namespace EMD = CGAL::Point_set_EMD_3;
 
 static const unsigned int k = 12;
 
-struct Measures { std::vector<double> D, f; };
+struct Measures
+{
+  std::vector<double> D, f;
+};
 
 static Measures measures(Indexed_cloud& c)
 {
   Measures m{std::vector<double>(c.size()), std::vector<double>(c.size())};
   CGAL::compute_structure_measure<CGAL::Sequential_tag>(c.indices, k,
-    EMD::parameters::structure_measure_map(CGAL::make_property_map(m.D)).point_map(c.point_map()));
+                                                        EMD::parameters::structure_measure_map(CGAL::make_property_map(m.D)).point_map(c.point_map()));
   CGAL::compute_laplacian_signal<CGAL::Sequential_tag>(c.indices, k,
-    EMD::parameters::signal_map(CGAL::make_property_map(m.f)).point_map(c.point_map()));
+                                                       EMD::parameters::signal_map(CGAL::make_property_map(m.f)).point_map(c.point_map()));
   return m;
 }
 
@@ -84,16 +87,19 @@ static void expect_all_invalid(const std::string& what, Indexed_cloud c, unsigne
   const auto before = c.points;
   expect_invalid((what + ": compute_structure_measure").c_str(), [&] {
     CGAL::compute_structure_measure<CGAL::Sequential_tag>(c.indices, kk,
-      EMD::parameters::structure_measure_map(CGAL::make_property_map(out)).point_map(c.point_map()));
-  }, out);
+                                                          EMD::parameters::structure_measure_map(CGAL::make_property_map(out)).point_map(c.point_map()));
+  },
+                 out);
   expect_invalid((what + ": compute_laplacian_signal").c_str(), [&] {
     CGAL::compute_laplacian_signal<CGAL::Sequential_tag>(c.indices, kk,
-      EMD::parameters::signal_map(CGAL::make_property_map(out)).point_map(c.point_map()));
-  }, out);
+                                                         EMD::parameters::signal_map(CGAL::make_property_map(out)).point_map(c.point_map()));
+  },
+                 out);
   expect_invalid((what + ": point_set_laplacian_matrix").c_str(), [&] {
     CGAL::point_set_laplacian_matrix<CGAL::Sequential_tag>(c.indices, kk,
-      CGAL::parameters::point_map(c.point_map()));
-  }, out);
+                                                           CGAL::parameters::point_map(c.point_map()));
+  },
+                 out);
   // Bitwise comparison: a NaN coordinate must stay the same NaN.
   bool same = before.size() == c.points.size();
   for (std::size_t i = 0; same && i < before.size(); ++i)
@@ -136,41 +142,49 @@ static void test_bad_input()
   {
     Indexed_cloud c = good;
     std::vector<double> out(c.size(), -7.0);
-    expect_invalid("alpha = -1", [&] {
-      CGAL::compute_laplacian_signal<CGAL::Sequential_tag>(c.indices, k,
-        EMD::parameters::alpha(-1.0, EMD::parameters::signal_map(CGAL::make_property_map(out))
-                                       .point_map(c.point_map())));
-    }, out);
-    expect_invalid("theta = 0", [&] {
-      CGAL::compute_structure_measure<CGAL::Sequential_tag>(c.indices, k,
-        EMD::parameters::structure_measure_map(CGAL::make_property_map(out),
-          EMD::parameters::theta(0.0).point_map(c.point_map())));
-    }, out);
+    expect_invalid(
+      "alpha = -1", [&] {
+        CGAL::compute_laplacian_signal<CGAL::Sequential_tag>(c.indices, k,
+                                                             EMD::parameters::alpha(-1.0, EMD::parameters::signal_map(CGAL::make_property_map(out)).point_map(c.point_map())));
+      },
+      out);
+    expect_invalid(
+      "theta = 0", [&] {
+        CGAL::compute_structure_measure<CGAL::Sequential_tag>(c.indices, k,
+                                                              EMD::parameters::structure_measure_map(CGAL::make_property_map(out),
+                                                                                                     EMD::parameters::theta(0.0).point_map(c.point_map())));
+      },
+      out);
   }
   {
     Indexed_cloud c = good;
     c.normals[3] = Vector(0, 0, 0);
     std::vector<double> out(c.size(), -7.0);
-    expect_invalid("a zero normal in normal_map", [&] {
-      CGAL::compute_laplacian_signal<CGAL::Sequential_tag>(c.indices, k,
-        EMD::parameters::signal_map(CGAL::make_property_map(out))
-          .point_map(c.point_map()).normal_map(c.normal_map()));
-    }, out);
+    expect_invalid(
+      "a zero normal in normal_map", [&] {
+        CGAL::compute_laplacian_signal<CGAL::Sequential_tag>(c.indices, k,
+                                                             EMD::parameters::signal_map(CGAL::make_property_map(out))
+                                                               .point_map(c.point_map())
+                                                               .normal_map(c.normal_map()));
+      },
+      out);
   }
   {
     Indexed_cloud c = good;
     std::vector<double> bad_D(c.size(), 0.2), out(c.size(), -7.0);
     bad_D[5] = 1.5;
-    expect_invalid("structure measure outside [0, 1]", [&] {
-      CGAL::point_set_laplacian_matrix<CGAL::Sequential_tag>(c.indices, k,
-        EMD::parameters::structure_measure_map(CGAL::make_property_map(bad_D)).point_map(c.point_map()));
-    }, out);
+    expect_invalid(
+      "structure measure outside [0, 1]", [&] {
+        CGAL::point_set_laplacian_matrix<CGAL::Sequential_tag>(c.indices, k,
+                                                               EMD::parameters::structure_measure_map(CGAL::make_property_map(bad_D)).point_map(c.point_map()));
+      },
+      out);
   }
   // Coplanar input is valid: Eq. 16 is defined and D = 0 everywhere (documented).
   Indexed_cloud plane(sample_plane_grid(20, 20, 0.1, 0.5, 2));
   std::vector<double> D(plane.size(), -7.0);
   CGAL::compute_structure_measure<CGAL::Sequential_tag>(plane.indices, k,
-    EMD::parameters::structure_measure_map(CGAL::make_property_map(D)).point_map(plane.point_map()));
+                                                        EMD::parameters::structure_measure_map(CGAL::make_property_map(D)).point_map(plane.point_map()));
   check(max_abs(D) < 1e-9, "coplanar points: D = 0 everywhere", max_abs(D));
 }
 
@@ -182,18 +196,18 @@ static void test_named_parameter_orders()
   const double theta = 0.2;
   // A package parameter wrapping a CGAL chain.
   CGAL::compute_structure_measure<CGAL::Sequential_tag>(c.indices, k,
-    EMD::parameters::structure_measure_map(CGAL::make_property_map(d1),
-      EMD::parameters::theta(theta, CGAL::parameters::point_map(c.point_map())
-        .callback(std::function<bool(double)>([](double) { return true; })))));
+                                                        EMD::parameters::structure_measure_map(CGAL::make_property_map(d1),
+                                                                                               EMD::parameters::theta(theta, CGAL::parameters::point_map(c.point_map()).callback(std::function<bool(double)>([](double) { return true; })))));
   // A CGAL chain continuing from a package parameter.
   CGAL::compute_structure_measure<CGAL::Sequential_tag>(c.indices, k,
-    EMD::parameters::structure_measure_map(CGAL::make_property_map(d2))
-      .point_map(c.point_map()).geom_traits(Kernel()));
+                                                        EMD::parameters::structure_measure_map(CGAL::make_property_map(d2))
+                                                          .point_map(c.point_map())
+                                                          .geom_traits(Kernel()));
   CGAL::compute_structure_measure<CGAL::Sequential_tag>(c.indices, k,
-    EMD::parameters::theta(theta, EMD::parameters::structure_measure_map(CGAL::make_property_map(d3)))
-      .point_map(c.point_map()));
+                                                        EMD::parameters::theta(theta, EMD::parameters::structure_measure_map(CGAL::make_property_map(d3)))
+                                                          .point_map(c.point_map()));
   CGAL::compute_structure_measure<CGAL::Sequential_tag>(c.indices, k,
-    EMD::parameters::structure_measure_map(CGAL::make_property_map(ddef)).point_map(c.point_map()));
+                                                        EMD::parameters::structure_measure_map(CGAL::make_property_map(ddef)).point_map(c.point_map()));
   check(max_abs_difference(d1, d3) == 0, "theta read the same in both orders",
         max_abs_difference(d1, d3));
   check(max_abs_difference(d2, ddef) == 0, "a chain with geom_traits gives the default result");
@@ -213,27 +227,27 @@ static void test_cancellation()
     return ++calls < 2;
   };
   const bool done = CGAL::compute_structure_measure<CGAL::Sequential_tag>(c.indices, k,
-    EMD::parameters::structure_measure_map(CGAL::make_property_map(out))
-      .point_map(c.point_map()).callback(stop_at_second));
+                                                                          EMD::parameters::structure_measure_map(CGAL::make_property_map(out))
+                                                                            .point_map(c.point_map())
+                                                                            .callback(stop_at_second));
   bool untouched = std::all_of(out.begin(), out.end(), [](double x) { return x == -7.0; });
   check(!done && untouched && calls == 2, "compute_structure_measure returns false, writes nothing");
   calls = 0;
   const bool done_f = CGAL::compute_laplacian_signal<CGAL::Sequential_tag>(c.indices, k,
-    EMD::parameters::signal_map(CGAL::make_property_map(out)).point_map(c.point_map())
-      .callback(stop_at_second));
+                                                                           EMD::parameters::signal_map(CGAL::make_property_map(out)).point_map(c.point_map()).callback(stop_at_second));
   untouched = std::all_of(out.begin(), out.end(), [](double x) { return x == -7.0; });
   check(!done_f && untouched, "compute_laplacian_signal returns false, writes nothing");
   calls = 0;
   const auto L = CGAL::point_set_laplacian_matrix<CGAL::Sequential_tag>(c.indices, k,
-    CGAL::parameters::point_map(c.point_map()).callback(stop_at_second));
+                                                                        CGAL::parameters::point_map(c.point_map()).callback(stop_at_second));
   check(L.rows() == 0, "point_set_laplacian_matrix returns an empty matrix");
   // A callback that never cancels sees a monotone progress ending at 1.
   reported.clear();
   CGAL::compute_laplacian_signal<CGAL::Sequential_tag>(c.indices, k,
-    EMD::parameters::signal_map(CGAL::make_property_map(out)).point_map(c.point_map())
-      .callback(std::function<bool(double)>([&](double p) { reported.push_back(p); return true; })));
+                                                       EMD::parameters::signal_map(CGAL::make_property_map(out)).point_map(c.point_map()).callback(std::function<bool(double)>([&](double p) { reported.push_back(p); return true; })));
   check(std::is_sorted(reported.begin(), reported.end()) && !reported.empty() &&
-        reported.back() == 1.0, "progress is monotone and reaches 1", double(reported.size()));
+          reported.back() == 1.0,
+        "progress is monotone and reaches 1", double(reported.size()));
 }
 
 static double max_distance(const Point& a, const Point& b) { return std::sqrt(CGAL::squared_distance(a, b)); }
@@ -254,9 +268,9 @@ static void test_coincident_points()
   {
     Indexed_cloud c(sphere);
     CGAL::compute_structure_measure<CGAL::Sequential_tag>(c.indices, k,
-      EMD::parameters::structure_measure_map(CGAL::make_property_map(D_alone)).point_map(c.point_map()));
+                                                          EMD::parameters::structure_measure_map(CGAL::make_property_map(D_alone)).point_map(c.point_map()));
     CGAL::compute_laplacian_signal<CGAL::Sequential_tag>(c.indices, k,
-      EMD::parameters::signal_map(CGAL::make_property_map(f_alone)).point_map(c.point_map()));
+                                                         EMD::parameters::signal_map(CGAL::make_property_map(f_alone)).point_map(c.point_map()));
   }
   for (double jitter : {0.0, 1e-12}) {
     const std::string what = jitter > 0 ? "near duplicates (1e-12 h)" : "exact duplicates";
@@ -289,11 +303,10 @@ static void test_coincident_points()
     try {
       std::vector<double> reported; // the neighbourhoods are found twice with near duplicates
       CGAL::compute_structure_measure<CGAL::Sequential_tag>(dup.indices, k,
-        EMD::parameters::structure_measure_map(CGAL::make_property_map(D)).point_map(dup.point_map())
-          .callback(std::function<bool(double)>([&](double x) { reported.push_back(x); return true; })));
+                                                            EMD::parameters::structure_measure_map(CGAL::make_property_map(D)).point_map(dup.point_map()).callback(std::function<bool(double)>([&](double x) { reported.push_back(x); return true; })));
       check(std::is_sorted(reported.begin(), reported.end()), "  " + what + ": progress is monotone");
       CGAL::compute_laplacian_signal<CGAL::Sequential_tag>(dup.indices, k,
-        EMD::parameters::signal_map(CGAL::make_property_map(f)).point_map(dup.point_map()));
+                                                           EMD::parameters::signal_map(CGAL::make_property_map(f)).point_map(dup.point_map()));
       for (std::size_t i = 0; i < dup.size(); ++i) {
         ok = ok && std::isfinite(D[i]) && std::isfinite(f[i]);
         dD = std::max(dD, std::abs(D[i] - D_alone[i < n ? i : 0]));
@@ -396,65 +409,79 @@ static void run_all(Tally& t, const std::string& kind, const std::vector<Point>&
         return false;
     return untouched();
   };
-  attempt(t, kind, "compute_structure_measure", [&] {
-    CGAL::compute_structure_measure<CGAL::Sequential_tag>(idx, kk,
-      EMD::parameters::structure_measure_map(CGAL::make_property_map(out), np.point_map(pm)));
-    for (double x : out)
-      if (!(x >= 0 && x <= 1))
-        return false;
-    return true;
-  }, out_untouched);
-  std::fill(out.begin(), out.end(), -7.0);
-  attempt(t, kind, "compute_laplacian_signal", [&] {
-    CGAL::compute_laplacian_signal<CGAL::Sequential_tag>(idx, kk,
-      EMD::parameters::signal_map(CGAL::make_property_map(out), np.point_map(pm)));
-    return std::all_of(out.begin(), out.end(), [](double x) { return std::isfinite(x); });
-  }, out_untouched);
-  attempt(t, kind, "point_set_laplacian_matrix", [&] {
-    const Eigen::SparseMatrix<double> L =
-      CGAL::point_set_laplacian_matrix<CGAL::Sequential_tag>(idx, kk, np.point_map(pm));
-    if (L.rows() != Eigen::Index(n))
-      return false;
-    for (Eigen::Index c = 0; c < L.outerSize(); ++c)
-      for (Eigen::SparseMatrix<double>::InnerIterator it(L, c); it; ++it)
-        if (!std::isfinite(it.value()))
+  attempt(
+    t, kind, "compute_structure_measure", [&] {
+      CGAL::compute_structure_measure<CGAL::Sequential_tag>(idx, kk,
+                                                            EMD::parameters::structure_measure_map(CGAL::make_property_map(out), np.point_map(pm)));
+      for (double x : out)
+        if (!(x >= 0 && x <= 1))
           return false;
-    return true;
-  }, untouched);
-  attempt(t, kind, "Point_set_mode_decomposition", [&] {
-    EMD::Point_set_mode_decomposition<CGAL::Sequential_tag> d;
-    d.compute(idx, kk, np.point_map(pm));
-    const auto all_finite = [](const std::vector<double>& v) {
-      return std::all_of(v.begin(), v.end(), [](double x) { return std::isfinite(x); });
-    };
-    bool ok = d.size() == n && all_finite(d.signal()) && all_finite(d.residue()) && all_finite(d.structure_measure());
-    for (std::size_t l = 0; l < d.number_of_imfs(); ++l)
-      ok = ok && all_finite(d.imf(l));
-    const std::vector<double> g = d.synthesize({2.0, 0.5});
-    ok = ok && all_finite(g);
-    for (const auto& q : d.reconstruct(g))
-      ok = ok && q.allFinite();
-    for (std::size_t i = 0; ok && i < n; i += 97)
-      for (std::size_t j : d.neighbors(i))
-        ok = ok && j < n && j != i;
-    return ok;
-  }, untouched);
-  attempt(t, kind, "emd_smooth_point_set", [&] {
-    CGAL::emd_smooth_point_set<CGAL::Sequential_tag>(idx, kk, np.point_map(pm));
-    return std::all_of(p.begin(), p.end(), [](const Point& q) { return finite_point(q); });
-  }, untouched);
+      return true;
+    },
+    out_untouched);
+  std::fill(out.begin(), out.end(), -7.0);
+  attempt(
+    t, kind, "compute_laplacian_signal", [&] {
+      CGAL::compute_laplacian_signal<CGAL::Sequential_tag>(idx, kk,
+                                                           EMD::parameters::signal_map(CGAL::make_property_map(out), np.point_map(pm)));
+      return std::all_of(out.begin(), out.end(), [](double x) { return std::isfinite(x); });
+    },
+    out_untouched);
+  attempt(
+    t, kind, "point_set_laplacian_matrix", [&] {
+      const Eigen::SparseMatrix<double> L =
+        CGAL::point_set_laplacian_matrix<CGAL::Sequential_tag>(idx, kk, np.point_map(pm));
+      if (L.rows() != Eigen::Index(n))
+        return false;
+      for (Eigen::Index c = 0; c < L.outerSize(); ++c)
+        for (Eigen::SparseMatrix<double>::InnerIterator it(L, c); it; ++it)
+          if (!std::isfinite(it.value()))
+            return false;
+      return true;
+    },
+    untouched);
+  attempt(
+    t, kind, "Point_set_mode_decomposition", [&] {
+      EMD::Point_set_mode_decomposition<CGAL::Sequential_tag> d;
+      d.compute(idx, kk, np.point_map(pm));
+      const auto all_finite = [](const std::vector<double>& v) {
+        return std::all_of(v.begin(), v.end(), [](double x) { return std::isfinite(x); });
+      };
+      bool ok = d.size() == n && all_finite(d.signal()) && all_finite(d.residue()) && all_finite(d.structure_measure());
+      for (std::size_t l = 0; l < d.number_of_imfs(); ++l)
+        ok = ok && all_finite(d.imf(l));
+      const std::vector<double> g = d.synthesize({2.0, 0.5});
+      ok = ok && all_finite(g);
+      for (const auto& q : d.reconstruct(g))
+        ok = ok && q.allFinite();
+      for (std::size_t i = 0; ok && i < n; i += 97)
+        for (std::size_t j : d.neighbors(i))
+          ok = ok && j < n && j != i;
+      return ok;
+    },
+    untouched);
+  attempt(
+    t, kind, "emd_smooth_point_set", [&] {
+      CGAL::emd_smooth_point_set<CGAL::Sequential_tag>(idx, kk, np.point_map(pm));
+      return std::all_of(p.begin(), p.end(), [](const Point& q) { return finite_point(q); });
+    },
+    untouched);
   p = pts;
-  attempt(t, kind, "emd_enhance_point_set", [&] {
-    CGAL::emd_enhance_point_set<CGAL::Sequential_tag>(idx, kk,
-      EMD::parameters::scaling_coefficients(std::vector<double>{1.5, 1.2}, np.point_map(pm)));
-    return std::all_of(p.begin(), p.end(), [](const Point& q) { return finite_point(q); });
-  }, untouched);
+  attempt(
+    t, kind, "emd_enhance_point_set", [&] {
+      CGAL::emd_enhance_point_set<CGAL::Sequential_tag>(idx, kk,
+                                                        EMD::parameters::scaling_coefficients(std::vector<double>{1.5, 1.2}, np.point_map(pm)));
+      return std::all_of(p.begin(), p.end(), [](const Point& q) { return finite_point(q); });
+    },
+    untouched);
   p = pts;
-  attempt(t, kind, "emd_detect_feature_points", [&] {
-    std::vector<std::size_t> f;
-    CGAL::emd_detect_feature_points<CGAL::Sequential_tag>(idx, kk, std::back_inserter(f), np.point_map(pm));
-    return std::all_of(f.begin(), f.end(), [&](std::size_t i) { return i < n; }) && std::is_sorted(f.begin(), f.end());
-  }, untouched);
+  attempt(
+    t, kind, "emd_detect_feature_points", [&] {
+      std::vector<std::size_t> f;
+      CGAL::emd_detect_feature_points<CGAL::Sequential_tag>(idx, kk, std::back_inserter(f), np.point_map(pm));
+      return std::all_of(f.begin(), f.end(), [&](std::size_t i) { return i < n; }) && std::is_sorted(f.begin(), f.end());
+    },
+    untouched);
 }
 
 /// A random base surface: a sphere, a plane patch or a box, with a little noise.
@@ -466,16 +493,24 @@ static std::vector<Point> random_base(Random& rng, std::size_t n)
     double x, y, z;
     if (shape == 0) {
       do {
-        x = rng.gaussian(); y = rng.gaussian(); z = rng.gaussian();
+        x = rng.gaussian();
+        y = rng.gaussian();
+        z = rng.gaussian();
       } while (x * x + y * y + z * z < 1e-6);
       const double r = std::sqrt(x * x + y * y + z * z);
-      x /= r; y /= r; z /= r;
+      x /= r;
+      y /= r;
+      z /= r;
     } else if (shape == 1) {
-      x = rng.uniform(-1, 1); y = rng.uniform(-1, 1); z = 0;
+      x = rng.uniform(-1, 1);
+      y = rng.uniform(-1, 1);
+      z = 0;
     } else {
       const int face = int(rng.uniform() * 6);
       const double u = rng.uniform(-1, 1), v = rng.uniform(-1, 1), w = face % 2 ? 1.0 : -1.0;
-      x = face / 2 == 0 ? w : u; y = face / 2 == 1 ? w : (face / 2 == 0 ? u : v); z = face / 2 == 2 ? w : v;
+      x = face / 2 == 0 ? w : u;
+      y = face / 2 == 1 ? w : (face / 2 == 0 ? u : v);
+      z = face / 2 == 2 ? w : v;
     }
     const double s = 0.01 * rng.uniform();
     p.emplace_back(x + rng.gaussian(s), y + rng.gaussian(s), z + rng.gaussian(s));
@@ -498,56 +533,56 @@ static void test_randomized()
       unsigned int kk = 8 + unsigned(rng.uniform() * 20);
       const auto pick = [&](std::size_t m) { return std::size_t(rng.uniform() * double(m)) % m; };
       switch (kind) {
-        case 1: { // clusters of exact copies, some larger than k, and near copies
-          const int clusters = 1 + int(rng.uniform() * 4);
-          for (int q = 0; q < clusters; ++q) {
-            const Point a = p[pick(p.size())];
-            const std::size_t m = 1 + pick(3 * kk);
-            const double e = rng.uniform() < 0.5 ? 0.0 : 1e-13;
-            for (std::size_t r = 0; r < m; ++r)
-              p.emplace_back(a.x() + e * double(r % 3), a.y(), a.z());
-          }
-          break;
-        }
-        case 2: { // a collinear or coplanar subset, isolated points
+      case 1: { // clusters of exact copies, some larger than k, and near copies
+        const int clusters = 1 + int(rng.uniform() * 4);
+        for (int q = 0; q < clusters; ++q) {
           const Point a = p[pick(p.size())];
-          const std::size_t m = 5 + pick(100);
-          const bool line = rng.uniform() < 0.5;
+          const std::size_t m = 1 + pick(3 * kk);
+          const double e = rng.uniform() < 0.5 ? 0.0 : 1e-13;
           for (std::size_t r = 0; r < m; ++r)
-            p.emplace_back(a.x() + 0.01 * double(r), a.y() + (line ? 0.0 : 0.05 * rng.uniform()), a.z() + 0.5);
-          for (int r = 0; r < 3; ++r)
-            p.emplace_back(rng.uniform(-5, 5), rng.uniform(-5, 5), rng.uniform(-5, 5));
-          break;
+            p.emplace_back(a.x() + e * double(r % 3), a.y(), a.z());
         }
-        case 3: { // a far copy of the cloud, and outliers
-          const double far = std::pow(10.0, rng.uniform(1, 6));
-          const std::size_t m = p.size() / 2;
-          for (std::size_t r = 0; r < m; ++r)
-            p.emplace_back(p[r].x() + far, p[r].y(), p[r].z());
-          for (int r = 0; r < 5; ++r)
-            p.emplace_back(rng.uniform(-1, 1) * far, rng.uniform(-1, 1) * far, rng.uniform(-1, 1) * far);
-          break;
-        }
-        case 4: { // scale 1e-6..1e6 and georeferenced offsets
-          const double s = std::pow(10.0, rng.uniform(-6, 6)), o = std::pow(10.0, rng.uniform(0, 7));
-          for (Point& q : p)
-            q = Point(s * q.x() + o, s * q.y() - o, s * q.z() + 0.5 * o);
-          break;
-        }
-        case 5: { // a NaN or an infinity
-          const double bad = rng.uniform() < 0.5 ? std::numeric_limits<double>::quiet_NaN()
-                                                 : std::numeric_limits<double>::infinity();
-          Point& q = p[pick(p.size())];
-          q = Point(q.x(), bad, q.z());
-          break;
-        }
-        case 6: { // k from 2 to beyond n
-          const std::size_t choices[] = {2, 3, p.size() / 2, p.size() - 2, p.size() - 1, p.size(), p.size() + 5};
-          kk = unsigned(choices[pick(7)]);
-          break;
-        }
-        default:
-          break;
+        break;
+      }
+      case 2: { // a collinear or coplanar subset, isolated points
+        const Point a = p[pick(p.size())];
+        const std::size_t m = 5 + pick(100);
+        const bool line = rng.uniform() < 0.5;
+        for (std::size_t r = 0; r < m; ++r)
+          p.emplace_back(a.x() + 0.01 * double(r), a.y() + (line ? 0.0 : 0.05 * rng.uniform()), a.z() + 0.5);
+        for (int r = 0; r < 3; ++r)
+          p.emplace_back(rng.uniform(-5, 5), rng.uniform(-5, 5), rng.uniform(-5, 5));
+        break;
+      }
+      case 3: { // a far copy of the cloud, and outliers
+        const double far = std::pow(10.0, rng.uniform(1, 6));
+        const std::size_t m = p.size() / 2;
+        for (std::size_t r = 0; r < m; ++r)
+          p.emplace_back(p[r].x() + far, p[r].y(), p[r].z());
+        for (int r = 0; r < 5; ++r)
+          p.emplace_back(rng.uniform(-1, 1) * far, rng.uniform(-1, 1) * far, rng.uniform(-1, 1) * far);
+        break;
+      }
+      case 4: { // scale 1e-6..1e6 and georeferenced offsets
+        const double s = std::pow(10.0, rng.uniform(-6, 6)), o = std::pow(10.0, rng.uniform(0, 7));
+        for (Point& q : p)
+          q = Point(s * q.x() + o, s * q.y() - o, s * q.z() + 0.5 * o);
+        break;
+      }
+      case 5: { // a NaN or an infinity
+        const double bad = rng.uniform() < 0.5 ? std::numeric_limits<double>::quiet_NaN()
+                                               : std::numeric_limits<double>::infinity();
+        Point& q = p[pick(p.size())];
+        q = Point(q.x(), bad, q.z());
+        break;
+      }
+      case 6: { // k from 2 to beyond n
+        const std::size_t choices[] = {2, 3, p.size() / 2, p.size() - 2, p.size() - 1, p.size(), p.size() + 5};
+        kk = unsigned(choices[pick(7)]);
+        break;
+      }
+      default:
+        break;
       }
       const std::string name = kinds[kind];
       t.current = name + " #" + std::to_string(c) + " (" + std::to_string(p.size()) + " points, k = " + std::to_string(kk) + ")";
@@ -559,14 +594,16 @@ static void test_randomized()
       const double big[] = {0.0, 1e-12, 1e-3, 1.0, 1e3, 1e12, -1.0, std::numeric_limits<double>::quiet_NaN()};
       const auto value = [&] { return big[pick(8)]; };
       const std::size_t imfs = 1 + pick(15), passes = 1 + pick(4);
-      const auto np = EMD::parameters::number_of_imfs(imfs, EMD::parameters::tau(value(),
-        EMD::parameters::mu(value(), EMD::parameters::gamma(value(), EMD::parameters::number_of_passes(passes)))));
+      const auto np = EMD::parameters::number_of_imfs(imfs, EMD::parameters::tau(value(), EMD::parameters::mu(value(), EMD::parameters::gamma(value(), EMD::parameters::number_of_passes(passes)))));
       switch (pick(3)) {
-        case 0: run_all(t, name, p, kk, np); break;
-        case 1: run_all(t, name, p, kk, EMD::parameters::alpha(value(), EMD::parameters::theta(value(), np))); break;
-        default:
-          run_all(t, name, p, kk, EMD::parameters::decomposition_algorithm(
-            EMD::Decomposition_algorithm::MESH_FREE_EMD, EMD::parameters::max_sifting_iterations(1 + pick(20), np)));
+      case 0:
+        run_all(t, name, p, kk, np);
+        break;
+      case 1:
+        run_all(t, name, p, kk, EMD::parameters::alpha(value(), EMD::parameters::theta(value(), np)));
+        break;
+      default:
+        run_all(t, name, p, kk, EMD::parameters::decomposition_algorithm(EMD::Decomposition_algorithm::MESH_FREE_EMD, EMD::parameters::max_sifting_iterations(1 + pick(20), np)));
       }
     }
   // the summary table

@@ -22,8 +22,7 @@ int failures = 0;
 
 void check(bool ok, const std::string& what)
 {
-  if(!ok)
-  {
+  if (!ok) {
     ++failures;
     std::printf("FAILED: %s\n", what.c_str());
   }
@@ -34,7 +33,7 @@ void check_near(double value, double expected, double tolerance, const std::stri
   const bool ok = std::abs(value - expected) <= tolerance;
   std::printf("%s %s: %.15g (expected %.15g, tolerance %.3g)\n", ok ? "ok    " : "FAILED",
               what.c_str(), value, expected, tolerance);
-  if(!ok)
+  if (!ok)
     ++failures;
 }
 
@@ -47,21 +46,20 @@ void check_sample(const std::string& name, const std::vector<Point_with_normal>&
 {
   check(!pts.empty(), name + ": not empty");
   double max_distance = 0.0, max_unit_error = 0.0, min_outward = 1e300;
-  for(const Point_with_normal& pwn : pts)
-  {
+  for (const Point_with_normal& pwn : pts) {
     max_distance = std::max(max_distance, distance(pwn.first));
     max_unit_error = std::max(max_unit_error, std::abs(length(pwn.second) - 1.0));
-    if(convex_about_origin)
+    if (convex_about_origin)
       min_outward = std::min(min_outward, (pwn.first - CGAL::ORIGIN) * pwn.second);
   }
   std::printf("%s: %zu points\n", name.c_str(), pts.size());
   check_near(max_distance, 0.0, 1e-12, name + ": max distance of the clean sample to its surface");
   check_near(max_unit_error, 0.0, 1e-12, name + ": max | |n| - 1 |");
-  if(convex_about_origin)
+  if (convex_about_origin)
     check(min_outward > 0.0, name + ": p.n > 0 for every point (outward normals)");
 
   std::set<std::tuple<double, double, double>> unique;
-  for(const Point_with_normal& pwn : pts)
+  for (const Point_with_normal& pwn : pts)
     unique.insert(std::make_tuple(pwn.first.x(), pwn.first.y(), pwn.first.z()));
   check(unique.size() == pts.size(), name + ": no duplicate points");
 }
@@ -70,8 +68,7 @@ void test_random()
 {
   Random a(42), b(42), c(43);
   bool same = true, different = false;
-  for(int i = 0; i < 100; ++i)
-  {
+  for (int i = 0; i < 100; ++i) {
     const double x = a.gaussian(), y = b.gaussian(), z = c.gaussian();
     same = same && (x == y);
     different = different || (x != z);
@@ -82,8 +79,7 @@ void test_random()
   Random r(7);
   double mean = 0.0, var = 0.0, umin = 1.0, umax = 0.0;
   const int n = 100000;
-  for(int i = 0; i < n; ++i)
-  {
+  for (int i = 0; i < n; ++i) {
     const double g = r.gaussian();
     mean += g;
     var += g * g;
@@ -103,11 +99,11 @@ void test_plane()
   const double h = 0.1;
   std::vector<Point_with_normal> grid = sample_plane_grid(20, 30, h);
   check(grid.size() == 600, "plane: 20 x 30 points");
-  check_sample("plane", grid, [](const Point& p) { return distance_to_plane_z0(p); }, false);
+  check_sample(
+    "plane", grid, [](const Point& p) { return distance_to_plane_z0(p); }, false);
   double cx = 0.0, cy = 0.0;
   bool up = true;
-  for(const Point_with_normal& pwn : grid)
-  {
+  for (const Point_with_normal& pwn : grid) {
     cx += pwn.first.x();
     cy += pwn.first.y();
     up = up && pwn.second == Vector(0, 0, 1);
@@ -119,13 +115,13 @@ void test_plane()
 
   std::vector<Point_with_normal> jittered = sample_plane_grid(20, 30, h, 0.5, 3);
   double max_shift = 0.0;
-  for(std::size_t i = 0; i < grid.size(); ++i)
-  {
+  for (std::size_t i = 0; i < grid.size(); ++i) {
     max_shift = std::max(max_shift, std::abs(jittered[i].first.x() - grid[i].first.x()));
     max_shift = std::max(max_shift, std::abs(jittered[i].first.y() - grid[i].first.y()));
   }
   check(max_shift > 0.2 * h && max_shift <= 0.25 * h, "plane: jitter 0.5 moves x, y by at most spacing/4");
-  check_sample("plane (jittered)", jittered, [](const Point& p) { return distance_to_plane_z0(p); }, false);
+  check_sample(
+    "plane (jittered)", jittered, [](const Point& p) { return distance_to_plane_z0(p); }, false);
   check(sample_plane_grid(20, 30, h, 0.5, 3) == jittered, "plane: jitter is deterministic");
 
   check_near(distance_to_plane_z0(Point(1, 2, -3)), 3.0, 0.0, "distance_to_plane_z0(1,2,-3)");
@@ -136,9 +132,10 @@ void test_sphere()
   const double R = 2.0;
   std::vector<Point_with_normal> s = sample_sphere(2000, R);
   check(s.size() == 2000, "sphere: 2000 points");
-  check_sample("sphere", s, [R](const Point& p) { return distance_to_sphere(p, R); }, true);
+  check_sample(
+    "sphere", s, [R](const Point& p) { return distance_to_sphere(p, R); }, true);
   double max_angle = 0.0;
-  for(const Point_with_normal& pwn : s)
+  for (const Point_with_normal& pwn : s)
     max_angle = std::max(max_angle, angle_degrees(pwn.first - CGAL::ORIGIN, pwn.second));
   check_near(max_angle, 0.0, 1e-5, "sphere: normal parallel to p (degrees)");
   // Quasi-uniform: mean NN distance close to that of a hexagonal packing of the area.
@@ -159,26 +156,26 @@ void test_cube()
   std::vector<Point_with_normal> c = sample_cube(side, spacing);
   check(c.size() == std::size_t((n + 1) * (n + 1) * (n + 1) - (n - 1) * (n - 1) * (n - 1)),
         "cube: (n+1)^3 - (n-1)^3 points");
-  check_sample("cube", c, [side](const Point& p) { return distance_to_cube(p, side); }, true);
+  check_sample(
+    "cube", c, [side](const Point& p) { return distance_to_cube(p, side); }, true);
   check_near(cube_grid_spacing(side, spacing), 0.1, 1e-15, "cube_grid_spacing(2, 0.1)");
   check_near(cube_grid_spacing(1.0, 0.3), 1.0 / 3.0, 1e-15, "cube_grid_spacing(1, 0.3)");
   check_near(mean_nearest_neighbor_distance(c), 0.1, 1e-12, "cube: mean NN distance = spacing");
 
   std::size_t faces = 0, edges = 0, corners = 0, on_edges = 0, wrong_normals = 0;
-  for(const Point_with_normal& pwn : c)
-  {
+  for (const Point_with_normal& pwn : c) {
     const Vector& v = pwn.second;
     const int nonzero = (v.x() != 0) + (v.y() != 0) + (v.z() != 0);
-    if(nonzero == 1) ++faces;
-    if(nonzero == 2) ++edges;
-    if(nonzero == 3) ++corners;
-    if(distance_to_cube_edges(pwn.first, side) < 1e-12) ++on_edges;
+    if (nonzero == 1) ++faces;
+    if (nonzero == 2) ++edges;
+    if (nonzero == 3) ++corners;
+    if (distance_to_cube_edges(pwn.first, side) < 1e-12) ++on_edges;
     // expected normal: sum of the normals of the faces the point lies on
     const Point& p = pwn.first;
     const Vector expected = normalized(Vector(std::abs(p.x()) == 1 ? p.x() : 0,
                                               std::abs(p.y()) == 1 ? p.y() : 0,
                                               std::abs(p.z()) == 1 ? p.z() : 0));
-    if(length(expected - v) > 1e-15) ++wrong_normals;
+    if (length(expected - v) > 1e-15) ++wrong_normals;
   }
   check(faces == std::size_t(6 * (n - 1) * (n - 1)), "cube: face points");
   check(edges == std::size_t(12 * (n - 1)), "cube: edge points (normal (1,1,0)/sqrt2)");
@@ -209,24 +206,24 @@ void test_cylinder()
 {
   const double radius = 1.0, height = 2.0, spacing = 0.05;
   std::vector<Point_with_normal> c = sample_capped_cylinder(radius, height, spacing);
-  check_sample("capped cylinder", c,
-               [=](const Point& p) { return distance_to_capped_cylinder(p, radius, height); }, true);
+  check_sample(
+    "capped cylinder", c,
+    [=](const Point& p) { return distance_to_capped_cylinder(p, radius, height); }, true);
   const double nn = mean_nearest_neighbor_distance(c);
   std::printf("capped cylinder: mean NN %.6g for spacing %.6g\n", nn, spacing);
   check(nn > 0.8 * spacing && nn < 1.05 * spacing, "capped cylinder: mean NN distance close to the spacing");
 
   const std::size_t n_theta = std::size_t(std::lround(2 * pi * radius / spacing));
   std::size_t on_rims = 0, wrong_normals = 0;
-  for(const Point_with_normal& pwn : c)
-  {
+  for (const Point_with_normal& pwn : c) {
     const Point& p = pwn.first;
     const double rho = std::sqrt(p.x() * p.x() + p.y() * p.y());
     const bool on_cap = std::abs(p.z()) == 0.5 * height;
     const bool on_side = std::abs(rho - radius) < 1e-12;
     Vector expected(on_side ? p.x() / rho : 0, on_side ? p.y() / rho : 0, on_cap ? p.z() : 0);
     expected = normalized(expected);
-    if(length(expected - pwn.second) > 1e-12) ++wrong_normals;
-    if(distance_to_cylinder_rims(p, radius, height) < 1e-12) ++on_rims;
+    if (length(expected - pwn.second) > 1e-12) ++wrong_normals;
+    if (distance_to_cylinder_rims(p, radius, height) < 1e-12) ++on_rims;
   }
   check(on_rims == 2 * n_theta, "capped cylinder: both rims are sampled");
   check(wrong_normals == 0, "capped cylinder: normals (side, caps, rims = normalised sum)");
@@ -251,15 +248,15 @@ void test_torus()
 {
   const double R = 2.0, r = 0.5, spacing = 0.05;
   std::vector<Point_with_normal> t = sample_torus(R, r, spacing);
-  check_sample("torus", t, [=](const Point& p) { return distance_to_torus(p, R, r); }, false);
+  check_sample(
+    "torus", t, [=](const Point& p) { return distance_to_torus(p, R, r); }, false);
   // outward: the normal points away from the core circle
   std::size_t wrong = 0;
-  for(const Point_with_normal& pwn : t)
-  {
+  for (const Point_with_normal& pwn : t) {
     const Point& p = pwn.first;
     const double rho = std::sqrt(p.x() * p.x() + p.y() * p.y());
     const Point core(R * p.x() / rho, R * p.y() / rho, 0.0);
-    if(length((p - core) / r - pwn.second) > 1e-12) ++wrong;
+    if (length((p - core) / r - pwn.second) > 1e-12) ++wrong;
   }
   check(wrong == 0, "torus: normal = (p - nearest core point) / r");
   const double nn = mean_nearest_neighbor_distance(t);
@@ -276,18 +273,17 @@ void test_torus()
 void test_bump()
 {
   const double A = 0.1, w = 1.0, extent = 2.0, spacing = 0.05;
-  for(bool convex : { true, false })
-  {
+  for (bool convex : {true, false}) {
     const std::string name = convex ? "bump (convex)" : "bump (concave)";
     std::vector<Point_with_normal> b = sample_bump(A, w, extent, spacing, convex);
     check(b.size() == 81 * 81, name + ": 81 x 81 points");
-    check_sample(name, b, [=](const Point& p) { return distance_to_bump(p, A, w, convex); }, false);
+    check_sample(
+      name, b, [=](const Point& p) { return distance_to_bump(p, A, w, convex); }, false);
     // the normal is orthogonal to finite-difference tangents, and points up
     double max_dot = 0.0;
     bool up = true;
     const double e = 1e-6;
-    for(const Point_with_normal& pwn : b)
-    {
+    for (const Point_with_normal& pwn : b) {
       const double x = pwn.first.x(), y = pwn.first.y();
       const Vector tx(2 * e, 0, bump_height(x + e, y, A, w, convex) - bump_height(x - e, y, A, w, convex));
       const Vector ty(0, 2 * e, bump_height(x, y + e, A, w, convex) - bump_height(x, y - e, A, w, convex));
@@ -308,8 +304,7 @@ void test_bump()
   const Point q(0.7, 0.4, 0.35);
   const double rho = std::sqrt(0.7 * 0.7 + 0.4 * 0.4);
   double brute = 1e300;
-  for(int i = 0; i <= 2000000; ++i)
-  {
+  for (int i = 0; i <= 2000000; ++i) {
     const double t = 3.0 * i / 2000000.0;
     const double dz = bump_height(t, 0, A, w, true) - q.z();
     brute = std::min(brute, (t - rho) * (t - rho) + dz * dz);
@@ -325,8 +320,7 @@ void test_noise()
   add_gaussian_noise(noisy, sigma, 5);
   std::vector<double> displacement, dz;
   bool normals_kept = true;
-  for(std::size_t i = 0; i < clean.size(); ++i)
-  {
+  for (std::size_t i = 0; i < clean.size(); ++i) {
     displacement.push_back(length(noisy[i].first - clean[i].first));
     dz.push_back(distance_to_plane_z0(noisy[i].first));
     normals_kept = normals_kept && noisy[i].second == clean[i].second;
@@ -360,9 +354,9 @@ void test_noise()
   check(band.all > 0.0 && band.max_all >= band.all, "rms_distance_report: max >= rms > 0");
 
   check_near(chamfer_distance(cube, cube), 0.0, 0.0, "chamfer_distance(cube, cube)");
-  const std::vector<double> nd = nearest_distances(std::vector<Point>{ Point(0, 0, 1.5) }, cube);
+  const std::vector<double> nd = nearest_distances(std::vector<Point>{Point(0, 0, 1.5)}, cube);
   check_near(nd[0], 0.5, 1e-15, "nearest_distances: above the top face centre");
-  check_near(rms({ 3.0, 4.0 }), std::sqrt(12.5), 1e-15, "rms({3,4})");
+  check_near(rms({3.0, 4.0}), std::sqrt(12.5), 1e-15, "rms({3,4})");
 }
 
 } // namespace
@@ -377,8 +371,7 @@ int main()
   test_torus();
   test_bump();
   test_noise();
-  if(failures != 0)
-  {
+  if (failures != 0) {
     std::printf("%d check(s) FAILED\n", failures);
     return 1;
   }

@@ -122,8 +122,7 @@ static void test_envelope_and_reconstruction_accuracy()
     bool anchors_exact = true;
     for (std::size_t a : maxima)
       anchors_exact = anchors_exact && gf[Eigen::Index(a)] == f[Eigen::Index(a)];
-    check(rel < 1e-6, m == 0 ? "Eq. 9 envelope: PCG vs direct (rel. 2-norm)"
-                             : "Eq. 18-19 envelope: PCG vs direct (rel. 2-norm)", rel);
+    check(rel < 1e-6, m == 0 ? "Eq. 9 envelope: PCG vs direct (rel. 2-norm)" : "Eq. 18-19 envelope: PCG vs direct (rel. 2-norm)", rel);
     check(anchors_exact, "  anchors interpolated exactly");
   }
 
@@ -202,7 +201,7 @@ static void test_solvers_with_coordinates()
        std::initializer_list<const std::vector<std::size_t>*>{&maxima, &sparse})
     for (double m : {0.0, 0.1 * mean_diag}) {
       const std::string what = std::string(m == 0 ? "Eq. 9" : "Eq. 18-19") +
-                               (anchors == &sparse ? ", sparse anchors" : ", all maxima");
+        (anchors == &sparse ? ", sparse anchors" : ", all maxima");
       const Eigen::VectorXd ge = exact.interpolate(*anchors, f, m);
       const Eigen::VectorXd gf = fast.interpolate(*anchors, f, m);
       const EI::Envelope_strategy chosen = fast.last_report().strategy;
@@ -214,9 +213,8 @@ static void test_solvers_with_coordinates()
       bool anchors_exact = true;
       for (std::size_t a : *anchors)
         anchors_exact = anchors_exact && gf[Eigen::Index(a)] == f[Eigen::Index(a)] &&
-                        gd[Eigen::Index(a)] == f[Eigen::Index(a)];
-      check(chosen == (anchors == &sparse ? EI::Envelope_strategy::PCG_two_level
-                                          : EI::Envelope_strategy::PCG_jacobi),
+          gd[Eigen::Index(a)] == f[Eigen::Index(a)];
+      check(chosen == (anchors == &sparse ? EI::Envelope_strategy::PCG_two_level : EI::Envelope_strategy::PCG_jacobi),
             what + ": Jacobi for dense anchors, two-level for sparse ones");
       check((ge - gf).norm() / ge.norm() < 1e-6, what + ": PCG (tolerance 1e-8) vs direct (rel. 2-norm)",
             (ge - gf).norm() / ge.norm());
@@ -250,9 +248,7 @@ static void test_solvers_with_coordinates()
     repeated_maxima.insert(repeated_maxima.end(), sparse.begin(), sparse.end());
     repeated_minima.insert(repeated_minima.end(), sparse_minima.begin(), sparse_minima.end());
   }
-  const std::vector<std::size_t>* pairs[][2] = {{&sparse, &sparse_minima}, {&maxima, &sparse_minima},
-                                                {&maxima, &P.minima},
-                                                {&repeated_maxima, &repeated_minima}};
+  const std::vector<std::size_t>* pairs[][2] = {{&sparse, &sparse_minima}, {&maxima, &sparse_minima}, {&maxima, &P.minima}, {&repeated_maxima, &repeated_minima}};
   for (double m : {0.0, 0.1 * mean_diag})
     for (const auto& pair : pairs) {
       const auto both = paired.interpolate_pair(*pair[0], *pair[1], f, m);
@@ -264,8 +260,8 @@ static void test_solvers_with_coordinates()
       const double diff = std::max((both.first - upper).norm() / upper.norm(),
                                    (both.second - lower).norm() / lower.norm());
       const std::string what = std::string(m == 0 ? "Eq. 9" : "Eq. 18-19") + ", " +
-                               std::to_string(pair[0]->size()) + " and " + std::to_string(pair[1]->size()) +
-                               " anchors: interpolate_pair() == two interpolate() calls, bitwise (rel. difference)";
+        std::to_string(pair[0]->size()) + " and " + std::to_string(pair[1]->size()) +
+        " anchors: interpolate_pair() == two interpolate() calls, bitwise (rel. difference)";
       check(diff == 0., what, diff);
       check(its_upper == its_upper_alone && its_lower == its_lower_alone,
             "  and the same PCG iterations (upper, lower)", double(its_upper) + 1e-3 * its_lower);
@@ -425,7 +421,7 @@ static void test_single_precision_factor()
   for (Eigen::Index j = 0; j < nc; ++j) A2.coeffRef(j, j) *= 2.0;
   Eigen::MatrixXd X2s, X2e;
   const bool refactorised = single.factorize(A2) && exact.factorize(A2) && single.solve(B, X2s) &&
-                            exact.solve(B, X2e);
+    exact.solve(B, X2e);
   check(refactorised && (X2s - X2e).norm() / X2e.norm() < 1e-5,
         "after a second factorisation: single vs double (rel.)", refactorised ? (X2s - X2e).norm() / X2e.norm() : -1.);
   // the flag travels with copy_analysis(); turned off, the double-precision values
@@ -439,7 +435,7 @@ static void test_single_precision_factor()
   check(!single.solving_in_single_precision() && !single.solve(B, X2d),
         "flag off: no solve on the released double-precision factor");
   const bool off = single.factorize(A2) && !single.solving_in_single_precision() && single.solve(B, X2d) &&
-                   refactorised;
+    refactorised;
   const double rel_off = off ? (X2d - X2e).norm() / X2e.norm() : -1.;
   check(off && rel_off < 1e-14, "flag off, factorised again: the double-precision solve (rel. to CHOLMOD's)", rel_off);
   // the two-level preconditioner's coarse factor (slot 0; slot 1 copies its analysis and
@@ -448,7 +444,7 @@ static void test_single_precision_factor()
   for (std::size_t i = 0; i < is_anchor.size(); i += 97) is_anchor[i] = 1;
   const Eigen::VectorXd no_d;
   const bool set = tl.set_anchors(M.L, is_anchor, no_d, 0) && tl.prepare_workspace(1) &&
-                   tl.set_anchors(M.L, is_anchor, no_d, 1);
+    tl.set_anchors(M.L, is_anchor, no_d, 1);
   check(set && tl.coarse_cholesky().solving_in_single_precision(),
         "the preconditioner's coarse factor solves in single precision");
 #endif
@@ -662,8 +658,7 @@ static void test_blas_threads_during_decomposition()
 #else
     EMD::Point_set_mode_decomposition<CGAL::Sequential_tag> d;
 #endif
-    const bool done = d.compute(c.indices, k, EMD::parameters::number_of_imfs(
-      3, CGAL::parameters::point_map(c.point_map()).callback(cb)));
+    const bool done = d.compute(c.indices, k, EMD::parameters::number_of_imfs(3, CGAL::parameters::point_map(c.point_map()).callback(cb)));
     const std::string what = cancel ? "cancelled decomposition" : "decomposition";
     check(done == !cancel && levels >= 2, what + ": ran (callbacks in the decomposition stage)", levels);
     check(lowest == 1 && highest == 1, what + ": one OpenBLAS thread during it", highest);
@@ -758,8 +753,8 @@ static void test_block_cg_chunked_reductions()
     const EI::Block_PCG_report qc =
       EI::block_conjugate_gradient(apply_A, apply_P, EI::Row_block(B3.col(c)), Xc, tols[std::size_t(c)], 5000, c == 1);
     same = same && (X3s.col(c) - Xc).cwiseAbs().maxCoeff() == 0. &&
-           qc.column_iterations[0] == q3s.column_iterations[std::size_t(c)] &&
-           qc.lanczos_alpha[0] == q3s.lanczos_alpha[std::size_t(c)];
+      qc.column_iterations[0] == q3s.column_iterations[std::size_t(c)] &&
+      qc.lanczos_alpha[0] == q3s.lanczos_alpha[std::size_t(c)];
   }
   check(same && q3s.converged && q3s.column_iterations[0] < q3s.column_iterations[2] &&
           q3s.column_iterations[2] < q3s.column_iterations[1],
@@ -782,8 +777,8 @@ static bool same_arrays(const A& a, const B& b)
       !a.isCompressed() || !b.isCompressed() || int(A::IsRowMajor) != int(B::IsRowMajor))
     return false;
   return std::equal(a.outerIndexPtr(), a.outerIndexPtr() + a.outerSize() + 1, b.outerIndexPtr()) &&
-         std::equal(a.innerIndexPtr(), a.innerIndexPtr() + a.nonZeros(), b.innerIndexPtr()) &&
-         std::equal(a.valuePtr(), a.valuePtr() + a.nonZeros(), b.valuePtr());
+    std::equal(a.innerIndexPtr(), a.innerIndexPtr() + a.nonZeros(), b.innerIndexPtr()) &&
+    std::equal(a.valuePtr(), a.valuePtr() + a.nonZeros(), b.valuePtr());
 }
 
 // sparse_types.h: the storage conversions and transposes that fill memory advised for
@@ -896,10 +891,22 @@ static void test_cpu_dispatch()
       EI::sparse_rows<decltype(R)::value>(V, X.data(), y_dispatch.data(), r, 0, n, D.data(), mask.data(), X.data(), true, epilogue);
     };
     switch (r) {
-    case 1: body(std::integral_constant<int, 1>()); dispatched(std::integral_constant<int, 1>()); break;
-    case 2: body(std::integral_constant<int, 2>()); dispatched(std::integral_constant<int, 2>()); break;
-    case 3: body(std::integral_constant<int, 3>()); dispatched(std::integral_constant<int, 3>()); break;
-    default: body(std::integral_constant<int, 0>()); dispatched(std::integral_constant<int, 0>()); break;
+    case 1:
+      body(std::integral_constant<int, 1>());
+      dispatched(std::integral_constant<int, 1>());
+      break;
+    case 2:
+      body(std::integral_constant<int, 2>());
+      dispatched(std::integral_constant<int, 2>());
+      break;
+    case 3:
+      body(std::integral_constant<int, 3>());
+      dispatched(std::integral_constant<int, 3>());
+      break;
+    default:
+      body(std::integral_constant<int, 0>());
+      dispatched(std::integral_constant<int, 0>());
+      break;
     }
     double d_base = 0, d_dispatch = 0, d_pair = 0, scale = 0;
     for (Eigen::Index i = 0; i < n; ++i)
@@ -1030,8 +1037,7 @@ static void test_decomposition_against_tight_solves()
   const std::size_t imfs = 6;
   auto decompose = [&](EMD::Point_set_mode_decomposition<CGAL::Parallel_tag>& d, double tolerance) {
     d.compute(c.indices, k,
-              EMD::parameters::number_of_imfs(imfs, EMD::parameters::solver_tolerance(
-                                                      tolerance, CGAL::parameters::point_map(c.point_map()))));
+              EMD::parameters::number_of_imfs(imfs, EMD::parameters::solver_tolerance(tolerance, CGAL::parameters::point_map(c.point_map()))));
   };
   EMD::Point_set_mode_decomposition<CGAL::Parallel_tag> fast, tight;
   decompose(fast, 1e-6);

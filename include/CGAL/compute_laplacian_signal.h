@@ -151,7 +151,7 @@ bool compute_laplacian_signal(const PointRange& points, unsigned int k,
   EMD::internal::Local_geometry geometry;
   EMD::internal::Sp_row_matrix L;
   if (!EMD::internal::build_local_geometry<ConcurrencyTag>(std::move(cloud), k, geometry,
-                                                          progress, 0.0, 0.5))
+                                                           progress, 0.0, 0.5))
     return false;
   // coincident points count once, with their first copy's normal
   const std::vector<EMD::internal::Vec3> normals =

@@ -25,7 +25,7 @@ std::vector<std::size_t> extremum_counts(const Decomposition& decomposition)
 {
   const std::size_t n = decomposition.size();
   std::vector<std::size_t> count(n, 0);
-  std::vector<std::vector<std::size_t> > neighbors(n);
+  std::vector<std::vector<std::size_t>> neighbors(n);
   for (std::size_t i = 0; i < n; ++i)
     neighbors[i] = decomposition.neighbors(i);
   for (std::size_t level = 0; level < decomposition.number_of_imfs(); ++level) {

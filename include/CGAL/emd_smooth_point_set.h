@@ -217,7 +217,7 @@ bool emd_smooth_point_set(PointRange& points, unsigned int k,
     np, EMD::internal_np::number_of_imfs, "number_of_imfs", 3, 1, 1000);
   const bool algorithm_2 = choose_parameter(get_parameter(np, EMD::internal_np::decomposition_algorithm),
                                             EMD::Decomposition_algorithm::FEATURE_PRESERVING_EMD) ==
-                           EMD::Decomposition_algorithm::FEATURE_PRESERVING_EMD;
+    EMD::Decomposition_algorithm::FEATURE_PRESERVING_EMD;
   const bool feature_operator =
     algorithm_2 && choose_parameter(get_parameter(np, EMD::internal_np::feature_aware_laplacian), true);
   const double tau = choose_parameter(get_parameter(np, EMD::internal_np::tau), feature_operator ? 0.25 : 0.5);
@@ -242,9 +242,7 @@ bool emd_smooth_point_set(PointRange& points, unsigned int k,
           return callback((double(pass) + 0.8 * x) / double(passes));
         };
       EMD::Point_set_mode_decomposition<ConcurrencyTag> decomposition;
-      const auto pass_np = EMD::parameters::number_of_imfs(imfs, EMD::parameters::tau(tau,
-        EMD::parameters::feature_aware_laplacian(feature_operator,
-          EMD::parameters::gamma(gamma, base_np.callback(pass_callback)))));
+      const auto pass_np = EMD::parameters::number_of_imfs(imfs, EMD::parameters::tau(tau, EMD::parameters::feature_aware_laplacian(feature_operator, EMD::parameters::gamma(gamma, base_np.callback(pass_callback)))));
       const bool done = noise > 0 ? decomposition.compute(indices, k, EMD::parameters::noise_level(noise, pass_np))
                                   : decomposition.compute(indices, k, pass_np);
       if (!done)

@@ -143,7 +143,7 @@ point_set_laplacian_matrix(const PointRange& points, unsigned int k,
   EMD::internal::Local_geometry geometry;
   EMD::internal::Sp_row_matrix L;
   if (!EMD::internal::build_local_geometry<ConcurrencyTag>(std::move(cloud), k, geometry,
-                                                          progress, 0.0, 0.6))
+                                                           progress, 0.0, 0.6))
     return Eigen::SparseMatrix<double>();
   if (!EMD::internal::laplacian<ConcurrencyTag>(geometry, alpha, geometry.coincident.compact(std::move(D)), L,
                                                 progress, 0.6, 1.0))

@@ -28,8 +28,7 @@ int main()
               CGAL_POINT_SET_EMD_3_VERSION_MAJOR, CGAL_POINT_SET_EMD_3_VERSION_MINOR,
               CGAL_POINT_SET_EMD_3_VERSION_PATCH);
 #ifdef CONSUMER_EXPECTED_VERSION
-  if(std::strcmp(CONSUMER_EXPECTED_VERSION, CGAL_POINT_SET_EMD_3_VERSION_STR) != 0)
-  {
+  if (std::strcmp(CONSUMER_EXPECTED_VERSION, CGAL_POINT_SET_EMD_3_VERSION_STR) != 0) {
     std::printf("FAILED: the package configuration says version %s, version.h says %s\n",
                 CONSUMER_EXPECTED_VERSION, CGAL_POINT_SET_EMD_3_VERSION_STR);
     return 1;
@@ -39,8 +38,8 @@ int main()
   // A 10 x 10 grid of spacing 0.5 in the plane z = 0; the range holds indices, the
   // points and the output values live in vectors read through property maps.
   std::vector<Point> points;
-  for(int i = 0; i < 10; ++i)
-    for(int j = 0; j < 10; ++j)
+  for (int i = 0; i < 10; ++i)
+    for (int j = 0; j < 10; ++j)
       points.emplace_back(0.5 * i, 0.5 * j, 0.0);
   std::vector<std::size_t> indices(points.size());
   std::iota(indices.begin(), indices.end(), std::size_t(0));
@@ -56,8 +55,7 @@ int main()
   const double expected = (64 * (2.0 + d) + 32 * (1.5 + 2 * d) + 4 * (3.0 + d)) / 6.0 / 100.0;
   std::printf("average spacing of a 10 x 10 grid of spacing 0.5: %.12f (expected %.12f)\n",
               spacing, expected);
-  if(!(std::abs(spacing - expected) < 1e-12))
-  {
+  if (!(std::abs(spacing - expected) < 1e-12)) {
     std::printf("FAILED: unexpected average spacing\n");
     return 1;
   }
@@ -69,12 +67,11 @@ int main()
   const bool completed = CGAL::compute_structure_measure<CGAL::Sequential_tag>(
     indices, 10, CGAL::Point_set_EMD_3::parameters::structure_measure_map(dmap).point_map(pmap));
   double max_abs_D = 0.0;
-  for(double v : D)
+  for (double v : D)
     max_abs_D = std::isfinite(v) ? std::max(max_abs_D, std::abs(v)) : 1e300;
   std::printf("structure measure of a plane: completed %d, max |D| = %.3g\n", int(completed),
               max_abs_D);
-  if(!completed || !(max_abs_D < 1e-9))
-  {
+  if (!completed || !(max_abs_D < 1e-9)) {
     std::printf("FAILED: the structure measure of a plane should be 0\n");
     return 1;
   }

@@ -126,8 +126,7 @@ struct Curve2
       return 0.5 * (a.x() * b.y() - b.x() * a.y());
     // x = cx + r cos t, y = cy + r sin t:  (x y' - y x') / 2 integrated over t
     const double t1 = t0 + dt;
-    return 0.5 * (r * r * dt + c.x() * r * (std::sin(t1) - std::sin(t0)) -
-                  c.y() * r * (std::cos(t1) - std::cos(t0)));
+    return 0.5 * (r * r * dt + c.x() * r * (std::sin(t1) - std::sin(t0)) - c.y() * r * (std::cos(t1) - std::cos(t0)));
   }
 
   V2 at(double s) const // s in [0, 1]
@@ -375,8 +374,8 @@ struct Sphere_patch : Patch
 struct Feature_curve
 {
   bool arc = false;
-  V3 a, b;                 // segment
-  V3 c, axis, e1, e2;      // arc: centre, axis, frame
+  V3 a, b; // segment
+  V3 c, axis, e1, e2; // arc: centre, axis, frame
   double R = 0, t0 = 0, dt = 0;
   bool convex = true;
   double turn = 90;
@@ -630,8 +629,7 @@ inline Shape l_block()
 {
   // Profile (u, w) = (x, z); extruded along y from -0.6 to 0.6. Built as an
   // extrusion along z of the profile in (x, y) and then rotated: y <- z, z <- -y.
-  Shape s = extrusion("L-block", polygon({V2(-0.5, -0.5), V2(0.5, -0.5), V2(0.5, -0.1), V2(-0.1, -0.1),
-                                          V2(-0.1, 0.5), V2(-0.5, 0.5)}),
+  Shape s = extrusion("L-block", polygon({V2(-0.5, -0.5), V2(0.5, -0.5), V2(0.5, -0.1), V2(-0.1, -0.1), V2(-0.1, 0.5), V2(-0.5, 0.5)}),
                       -0.6, 0.6);
   // Rotation about x by -90°: (x, y, z) -> (x, z, -y).
   Eigen::Matrix3d Rm;
@@ -688,8 +686,7 @@ inline Shape box_with_boss()
                                                  2.0 * pi, true, 90));
   const auto box = s.inside;
   s.inside = [box, centre, R, H](const V3& p) {
-    return box(p) || (p.z() >= 1.0 && p.z() <= 1.0 + H &&
-                      (V2(p.x(), p.y()) - centre).norm() <= R);
+    return box(p) || (p.z() >= 1.0 && p.z() <= 1.0 + H && (V2(p.x(), p.y()) - centre).norm() <= R);
   };
   return s;
 }

@@ -33,10 +33,10 @@
 namespace EMD_test {
 
 typedef CGAL::Exact_predicates_inexact_constructions_kernel Kernel;
-typedef Kernel::FT                                          FT;
-typedef Kernel::Point_3                                     Point;
-typedef Kernel::Vector_3                                    Vector;
-typedef std::pair<Point, Vector>                            Point_with_normal;
+typedef Kernel::FT FT;
+typedef Kernel::Point_3 Point;
+typedef Kernel::Vector_3 Vector;
+typedef std::pair<Point, Vector> Point_with_normal;
 
 const double pi = 3.14159265358979323846;
 
@@ -63,8 +63,7 @@ public:
   /// for the next call).
   double gaussian()
   {
-    if(m_has_spare)
-    {
+    if (m_has_spare) {
       m_has_spare = false;
       return m_spare;
     }
@@ -99,7 +98,7 @@ inline std::vector<Point> points_of(const std::vector<Point_with_normal>& pwns)
 {
   std::vector<Point> result;
   result.reserve(pwns.size());
-  for(const Point_with_normal& pwn : pwns)
+  for (const Point_with_normal& pwn : pwns)
     result.push_back(pwn.first);
   return result;
 }
@@ -120,7 +119,7 @@ inline double length(const Vector& v) { return std::sqrt(v.squared_length()); }
 inline double angle_degrees(const Vector& a, const Vector& b, bool unoriented = false)
 {
   double c = (a * b) / (length(a) * length(b));
-  if(unoriented)
+  if (unoriented)
     c = std::abs(c);
   c = std::max(-1.0, std::min(1.0, c));
   return std::acos(c) * 180.0 / pi;
@@ -129,7 +128,7 @@ inline double angle_degrees(const Vector& a, const Vector& b, bool unoriented = 
 /// Number of intervals of length about `spacing` that fit in `length` (at least `minimum`).
 inline int number_of_intervals(double length, double spacing, int minimum = 1)
 {
-  if(!(spacing > 0.0))
+  if (!(spacing > 0.0))
     throw std::invalid_argument("EMD_test: spacing must be positive");
   return std::max(minimum, int(std::lround(length / spacing)));
 }
@@ -137,9 +136,9 @@ inline int number_of_intervals(double length, double spacing, int minimum = 1)
 /// i-th of the n+1 equally spaced values from a to b; the end values are exact.
 inline double grid_value(double a, double b, int i, int n)
 {
-  if(i == 0)
+  if (i == 0)
     return a;
-  if(i == n)
+  if (i == n)
     return b;
   return a + (b - a) * (double(i) / double(n));
 }
@@ -155,7 +154,7 @@ inline std::vector<Point_with_normal>
 sample_plane_grid(int nx, int ny, double spacing, double jitter_fraction = 0.0,
                   std::uint64_t seed = 1)
 {
-  if(nx < 1 || ny < 1)
+  if (nx < 1 || ny < 1)
     throw std::invalid_argument("EMD_test::sample_plane_grid: empty grid");
   Random rng(seed);
   std::vector<Point_with_normal> result;
@@ -163,13 +162,11 @@ sample_plane_grid(int nx, int ny, double spacing, double jitter_fraction = 0.0,
   const double x0 = -0.5 * spacing * (nx - 1);
   const double y0 = -0.5 * spacing * (ny - 1);
   const double j = jitter_fraction * spacing;
-  for(int iy = 0; iy < ny; ++iy)
-    for(int ix = 0; ix < nx; ++ix)
-    {
+  for (int iy = 0; iy < ny; ++iy)
+    for (int ix = 0; ix < nx; ++ix) {
       double x = x0 + ix * spacing;
       double y = y0 + iy * spacing;
-      if(jitter_fraction > 0.0)
-      {
+      if (jitter_fraction > 0.0) {
         x += j * (rng.uniform() - 0.5);
         y += j * (rng.uniform() - 0.5);
       }
@@ -185,8 +182,7 @@ inline std::vector<Point_with_normal> sample_sphere(std::size_t n, double radius
   std::vector<Point_with_normal> result;
   result.reserve(n);
   const double golden_angle = pi * (3.0 - std::sqrt(5.0));
-  for(std::size_t i = 0; i < n; ++i)
-  {
+  for (std::size_t i = 0; i < n; ++i) {
     const double z = 1.0 - (2.0 * double(i) + 1.0) / double(n);
     const double r = std::sqrt(std::max(0.0, 1.0 - z * z));
     const double phi = golden_angle * double(i);
@@ -213,19 +209,22 @@ inline std::vector<Point_with_normal> sample_cube(double side, double spacing)
   const double h = 0.5 * side;
   std::vector<Point_with_normal> result;
   result.reserve(std::size_t(6 * n * n + 2));
-  for(int i = 0; i <= n; ++i)
-    for(int j = 0; j <= n; ++j)
-      for(int k = 0; k <= n; ++k)
-      {
-        const int idx[3] = { i, j, k };
-        double normal[3] = { 0.0, 0.0, 0.0 };
+  for (int i = 0; i <= n; ++i)
+    for (int j = 0; j <= n; ++j)
+      for (int k = 0; k <= n; ++k) {
+        const int idx[3] = {i, j, k};
+        double normal[3] = {0.0, 0.0, 0.0};
         bool on_surface = false;
-        for(int a = 0; a < 3; ++a)
-        {
-          if(idx[a] == 0)       { normal[a] = -1.0; on_surface = true; }
-          else if(idx[a] == n)  { normal[a] = 1.0;  on_surface = true; }
+        for (int a = 0; a < 3; ++a) {
+          if (idx[a] == 0) {
+            normal[a] = -1.0;
+            on_surface = true;
+          } else if (idx[a] == n) {
+            normal[a] = 1.0;
+            on_surface = true;
+          }
         }
-        if(!on_surface)
+        if (!on_surface)
           continue; // interior lattice point
         result.emplace_back(Point(grid_value(-h, h, i, n), grid_value(-h, h, j, n),
                                   grid_value(-h, h, k, n)),
@@ -252,30 +251,25 @@ sample_capped_cylinder(double radius, double height, double spacing)
   std::vector<Point_with_normal> result;
 
   // side, rims included
-  for(int k = 0; k <= n_z; ++k)
-  {
+  for (int k = 0; k <= n_z; ++k) {
     const double z = grid_value(-h, h, k, n_z);
     const double nz = (k == 0) ? -1.0 : (k == n_z ? 1.0 : 0.0);
     const double offset = (k % 2 == 0) ? 0.0 : 0.5; // staggered rings
-    for(int i = 0; i < n_theta; ++i)
-    {
+    for (int i = 0; i < n_theta; ++i) {
       const double t = 2.0 * pi * (i + offset) / n_theta;
       const double c = std::cos(t), s = std::sin(t);
       result.emplace_back(Point(radius * c, radius * s, z), unit_vector(c, s, nz));
     }
   }
   // caps, rims excluded
-  for(int side = -1; side <= 1; side += 2)
-  {
+  for (int side = -1; side <= 1; side += 2) {
     const double z = side * h;
     result.emplace_back(Point(0.0, 0.0, z), Vector(0.0, 0.0, double(side)));
-    for(int j = 1; j < n_r; ++j)
-    {
+    for (int j = 1; j < n_r; ++j) {
       const double rho = ring_step * j;
       const int m = number_of_intervals(2.0 * pi * rho, ring_step, 3);
       const double offset = (j % 2 == 0) ? 0.0 : 0.5;
-      for(int i = 0; i < m; ++i)
-      {
+      for (int i = 0; i < m; ++i) {
         const double t = 2.0 * pi * (i + offset) / m;
         result.emplace_back(Point(rho * std::cos(t), rho * std::sin(t), z),
                             Vector(0.0, 0.0, double(side)));
@@ -291,19 +285,17 @@ sample_capped_cylinder(double radius, double height, double spacing)
 /// roughly uniform. Outward normal (cos v·cos u, cos v·sin u, sin v).
 inline std::vector<Point_with_normal> sample_torus(double R, double r, double spacing)
 {
-  if(!(r > 0.0 && r < R))
+  if (!(r > 0.0 && r < R))
     throw std::invalid_argument("EMD_test::sample_torus: need 0 < r < R");
   const int n_v = number_of_intervals(2.0 * pi * r, spacing, 3);
   std::vector<Point_with_normal> result;
-  for(int j = 0; j < n_v; ++j)
-  {
+  for (int j = 0; j < n_v; ++j) {
     const double v = 2.0 * pi * j / n_v;
     const double cv = std::cos(v), sv = std::sin(v);
     const double rho = R + r * cv;
     const int n_u = number_of_intervals(2.0 * pi * rho, spacing, 3);
     const double offset = (j % 2 == 0) ? 0.0 : 0.5;
-    for(int i = 0; i < n_u; ++i)
-    {
+    for (int i = 0; i < n_u; ++i) {
       const double u = 2.0 * pi * (i + offset) / n_u;
       const double cu = std::cos(u), su = std::sin(u);
       result.emplace_back(Point(rho * cu, rho * su, r * sv),
@@ -339,9 +331,8 @@ sample_bump(double amplitude, double width, double extent, double spacing, bool 
   const int n = number_of_intervals(2.0 * extent, spacing);
   std::vector<Point_with_normal> result;
   result.reserve(std::size_t(n + 1) * std::size_t(n + 1));
-  for(int j = 0; j <= n; ++j)
-    for(int i = 0; i <= n; ++i)
-    {
+  for (int j = 0; j <= n; ++j)
+    for (int i = 0; i <= n; ++i) {
       const double x = grid_value(-extent, extent, i, n);
       const double y = grid_value(-extent, extent, j, n);
       result.emplace_back(Point(x, y, bump_height(x, y, amplitude, width, convex)),
@@ -360,8 +351,7 @@ inline void add_gaussian_noise(std::vector<Point_with_normal>& points, double si
                                std::uint64_t seed = 1)
 {
   Random rng(seed);
-  for(Point_with_normal& pwn : points)
-  {
+  for (Point_with_normal& pwn : points) {
     const double dx = rng.gaussian(sigma);
     const double dy = rng.gaussian(sigma);
     const double dz = rng.gaussian(sigma);
@@ -394,13 +384,13 @@ inline double distance_to_sphere(const Point& p, double radius)
 inline double distance_to_cube(const Point& p, double side)
 {
   const double h = 0.5 * side;
-  const double q[3] = { std::abs(p.x()) - h, std::abs(p.y()) - h, std::abs(p.z()) - h };
+  const double q[3] = {std::abs(p.x()) - h, std::abs(p.y()) - h, std::abs(p.z()) - h};
   const double qmax = std::max(q[0], std::max(q[1], q[2]));
-  if(qmax <= 0.0)
+  if (qmax <= 0.0)
     return qmax < 0.0 ? -qmax : 0.0; // inside: distance to the nearest face plane (no -0)
   double s = 0.0;
-  for(double qi : q)
-    if(qi > 0.0)
+  for (double qi : q)
+    if (qi > 0.0)
       s += qi * qi;
   return std::sqrt(s);
 }
@@ -410,10 +400,9 @@ inline double distance_to_capped_cylinder(const Point& p, double radius, double 
 {
   const double dr = std::sqrt(p.x() * p.x() + p.y() * p.y()) - radius;
   const double dz = std::abs(p.z()) - 0.5 * height;
-  if(dr <= 0.0 && dz <= 0.0)
-  {
+  if (dr <= 0.0 && dz <= 0.0) {
     const double d = std::min(-dr, -dz); // inside: nearest of the side and the caps
-    return d > 0.0 ? d : 0.0;            // (no -0)
+    return d > 0.0 ? d : 0.0; // (no -0)
   }
   const double a = std::max(dr, 0.0), b = std::max(dz, 0.0);
   return std::sqrt(a * a + b * b);
@@ -441,26 +430,38 @@ inline double distance_to_bump(const Point& p, double amplitude, double width, b
     return (t - rho) * (t - rho) + dz * dz;
   };
   const double vertical = std::abs(bump_height(rho, 0.0, amplitude, width, convex) - z);
-  if(vertical == 0.0)
+  if (vertical == 0.0)
     return 0.0;
   const double lo = std::max(0.0, rho - vertical), hi = rho + vertical;
   const int samples = 256;
   const double step = (hi - lo) / samples;
   double best_t = rho, best = d2(rho);
-  for(int i = 0; i <= samples; ++i)
-  {
+  for (int i = 0; i <= samples; ++i) {
     const double t = lo + step * i;
     const double v = d2(t);
-    if(v < best) { best = v; best_t = t; }
+    if (v < best) {
+      best = v;
+      best_t = t;
+    }
   }
   double a = std::max(lo, best_t - step), b = std::min(hi, best_t + step);
   const double g = 0.5 * (std::sqrt(5.0) - 1.0);
   double c = b - g * (b - a), d = a + g * (b - a);
   double fc = d2(c), fd = d2(d);
-  for(int it = 0; it < 100 && (b - a) > 1e-15 * (1.0 + std::abs(b)); ++it)
-  {
-    if(fc < fd) { b = d; d = c; fd = fc; c = b - g * (b - a); fc = d2(c); }
-    else        { a = c; c = d; fc = fd; d = a + g * (b - a); fd = d2(d); }
+  for (int it = 0; it < 100 && (b - a) > 1e-15 * (1.0 + std::abs(b)); ++it) {
+    if (fc < fd) {
+      b = d;
+      d = c;
+      fd = fc;
+      c = b - g * (b - a);
+      fc = d2(c);
+    } else {
+      a = c;
+      c = d;
+      fc = fd;
+      d = a + g * (b - a);
+      fd = d2(d);
+    }
   }
   best = std::min(best, std::min(fc, fd));
   return std::sqrt(best);
@@ -475,10 +476,9 @@ inline double distance_to_cube_edges(const Point& p, double side)
   const double h = 0.5 * side;
   // By symmetry, the nearest of the four edges parallel to an axis is the one on
   // the side of p in the two other coordinates.
-  const double a[3] = { std::abs(p.x()), std::abs(p.y()), std::abs(p.z()) };
+  const double a[3] = {std::abs(p.x()), std::abs(p.y()), std::abs(p.z())};
   double best = std::numeric_limits<double>::infinity();
-  for(int axis = 0; axis < 3; ++axis)
-  {
+  for (int axis = 0; axis < 3; ++axis) {
     const double along = std::max(a[axis] - h, 0.0);
     const double u = a[(axis + 1) % 3] - h;
     const double v = a[(axis + 2) % 3] - h;
@@ -501,10 +501,10 @@ inline double distance_to_cylinder_rims(const Point& p, double radius, double he
 /// Root mean square of the values (0 for an empty vector).
 inline double rms(const std::vector<double>& values)
 {
-  if(values.empty())
+  if (values.empty())
     return 0.0;
   double s = 0.0;
-  for(double v : values)
+  for (double v : values)
     s += v * v;
   return std::sqrt(s / double(values.size()));
 }
@@ -512,10 +512,10 @@ inline double rms(const std::vector<double>& values)
 /// Result of `rms_distance_report`.
 struct Rms_report
 {
-  double all = 0.0;         ///< RMS distance to the surface over all points
-  double band = 0.0;        ///< same, over the points of the feature band (0 if none)
-  double off_band = 0.0;    ///< same, over the points outside the band (0 if none)
-  double max_all = 0.0;     ///< largest distance over all points
+  double all = 0.0; ///< RMS distance to the surface over all points
+  double band = 0.0; ///< same, over the points of the feature band (0 if none)
+  double off_band = 0.0; ///< same, over the points outside the band (0 if none)
+  double max_all = 0.0; ///< largest distance over all points
   std::size_t n_all = 0;
   std::size_t n_band = 0;
 };
@@ -531,16 +531,15 @@ Rms_report rms_distance_report(const CleanRange& clean, const ProcessedRange& pr
                                const SurfaceDistance& distance_to_surface,
                                const FeatureDistance& distance_to_features, double band)
 {
-  if(clean.size() != processed.size())
+  if (clean.size() != processed.size())
     throw std::invalid_argument("EMD_test::rms_distance_report: sizes differ");
   std::vector<double> all, in_band, off_band;
   all.reserve(processed.size());
   auto c = clean.begin();
-  for(auto q = processed.begin(); q != processed.end(); ++q, ++c)
-  {
+  for (auto q = processed.begin(); q != processed.end(); ++q, ++c) {
     const double d = distance_to_surface(point_of(*q));
     all.push_back(d);
-    if(distance_to_features(point_of(*c)) <= band)
+    if (distance_to_features(point_of(*c)) <= band)
       in_band.push_back(d);
     else
       off_band.push_back(d);
@@ -558,24 +557,23 @@ Rms_report rms_distance_report(const CleanRange& clean, const ProcessedRange& pr
 // ---------------------------------------------------------------------------
 // Nearest neighbours (CGAL kd-tree)
 
-typedef CGAL::Search_traits_3<Kernel>                  Search_traits;
+typedef CGAL::Search_traits_3<Kernel> Search_traits;
 typedef CGAL::Orthogonal_k_neighbor_search<Search_traits> Neighbor_search;
-typedef Neighbor_search::Tree                          Search_tree;
+typedef Neighbor_search::Tree Search_tree;
 
 /// For every point of `queries`, the distance to the nearest point of `reference`.
 template <typename QueryRange, typename ReferenceRange>
 std::vector<double> nearest_distances(const QueryRange& queries, const ReferenceRange& reference)
 {
   std::vector<double> result;
-  if(reference.empty())
+  if (reference.empty())
     throw std::invalid_argument("EMD_test::nearest_distances: empty reference set");
   Search_tree tree;
-  for(const auto& r : reference)
+  for (const auto& r : reference)
     tree.insert(point_of(r));
   tree.build();
   result.reserve(queries.size());
-  for(const auto& q : queries)
-  {
+  for (const auto& q : queries) {
     Neighbor_search search(tree, point_of(q), 1);
     result.push_back(std::sqrt(search.begin()->second));
   }
@@ -587,20 +585,19 @@ std::vector<double> nearest_distances(const QueryRange& queries, const Reference
 template <typename PointRange>
 double mean_nearest_neighbor_distance(const PointRange& points)
 {
-  if(points.size() < 2)
+  if (points.size() < 2)
     throw std::invalid_argument("EMD_test::mean_nearest_neighbor_distance: fewer than 2 points");
   Search_tree tree;
-  for(const auto& p : points)
+  for (const auto& p : points)
     tree.insert(point_of(p));
   tree.build();
   double sum = 0.0;
-  for(const auto& p : points)
-  {
+  for (const auto& p : points) {
     // The query point itself is among the two nearest; with duplicates the
     // nearest other point is at distance 0, and so is one of the two.
     Neighbor_search search(tree, point_of(p), 2);
     double d2 = 0.0;
-    for(auto it = search.begin(); it != search.end(); ++it)
+    for (auto it = search.begin(); it != search.end(); ++it)
       d2 = std::max(d2, it->second);
     sum += std::sqrt(d2);
   }
@@ -615,8 +612,8 @@ double chamfer_distance(const RangeA& a, const RangeB& b)
   const std::vector<double> ab = nearest_distances(a, b);
   const std::vector<double> ba = nearest_distances(b, a);
   double sa = 0.0, sb = 0.0;
-  for(double d : ab) sa += d;
-  for(double d : ba) sb += d;
+  for (double d : ab) sa += d;
+  for (double d : ba) sb += d;
   return 0.5 * (sa / double(ab.size()) + sb / double(ba.size()));
 }
 

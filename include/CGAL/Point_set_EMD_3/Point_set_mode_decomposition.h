@@ -392,8 +392,8 @@ public:
       // ±3 % (benchmark/README.md, "What was built, and what was tried"). σ is the
       // noise about the sheet (internal::sheet_noise()) unless the user gives `noise_level`.
       gate_sigma = s.noise_level > 0
-                     ? s.noise_level
-                     : internal::sheet_noise<ConcurrencyTag>(geometry->cloud, *feature_neighborhood, normals, noise);
+        ? s.noise_level
+        : internal::sheet_noise<ConcurrencyTag>(geometry->cloud, *feature_neighborhood, normals, noise);
       normal_factor.offset_gate = 2.0 * gate_sigma;
       normal_factor.offset_scale = gate_sigma;
     }
@@ -413,16 +413,16 @@ public:
     }
     const std::vector<double> sign =
       s.mean == Mean_envelope::SHOCK_FILTER
-        ? internal::smoothed_sign(geometry->neighborhood, f, s.sign_smoothing_iterations)
-        : std::vector<double>();
+      ? internal::smoothed_sign(geometry->neighborhood, f, s.sign_smoothing_iterations)
+      : std::vector<double>();
     const double scale = mean_abs_diagonal(L);
     internal::Decomposition_result result;
     const std::vector<double> D_shock =
       s.mean == Mean_envelope::SHOCK_FILTER
-        ? internal::shock_structure_measure(geometry->neighborhood, D)
-        : std::vector<double>();
+      ? internal::shock_structure_measure(geometry->neighborhood, D)
+      : std::vector<double>();
     if (!internal::decompose_signal<ConcurrencyTag>(geometry->neighborhood, geometry->cloud.local, std::move(L_envelope), f, D_shock, sign, s, scale,
-                                    result, progress, 0.4, 1.0))
+                                                    result, progress, 0.4, 1.0))
       return false;
 
     // Commit: only now does the object change.
@@ -542,8 +542,7 @@ public:
       U = m_reconstruction->solve_factorized(rhs);
     } else {
       // Warm start from the previous displacement.
-      U = m_reconstruction->solve(rhs, m_last_displacement.rows() == rhs.rows() ? &m_last_displacement
-                                                                             : nullptr);
+      U = m_reconstruction->solve(rhs, m_last_displacement.rows() == rhs.rows() ? &m_last_displacement : nullptr);
       internal::trace_solves("reconstruct: %d its, coarse %ld, %.3f s\n", m_reconstruction->last_report().iterations,
                              long(m_reconstruction->coarse_size()), reconstruction_timer.seconds());
       if (!m_reconstruction->last_report().success)

@@ -41,14 +41,14 @@ enum class Decomposition_algorithm
 /// How the mean envelope is formed from the upper and lower envelopes.
 enum class Mean_envelope
 {
-  AVERAGE,      ///< (u + l) / 2 (Algorithm 1, step 6)
-  SHOCK_FILTER  ///< Eq. 20-22
+  AVERAGE, ///< (u + l) / 2 (Algorithm 1, step 6)
+  SHOCK_FILTER ///< Eq. 20-22
 };
 
 /// Tag types. They live in their own namespace: the functions that make them, in
 /// `parameters`, carry the same names without the `_t`.
 namespace internal_np {
-#define CGAL_EMD_TAG(NAME) enum NAME##_t { NAME };
+#define CGAL_EMD_TAG(NAME) enum NAME##_t{NAME};
 CGAL_EMD_TAG(alpha)
 CGAL_EMD_TAG(theta)
 CGAL_EMD_TAG(structure_measure_map)
@@ -81,20 +81,20 @@ CGAL_EMD_TAG(halo_width)
 /// parameters can continue; `NAME(value, base)` adds to any chain `base`.
 namespace parameters {
 
-#define CGAL_EMD_PARAMETER(NAME)                                                      \
-  template <typename K>                                                               \
-  CGAL::Named_function_parameters<K, internal_np::NAME##_t>                           \
-  NAME(const K& value)                                                                \
-  {                                                                                   \
-    return CGAL::Named_function_parameters<K, internal_np::NAME##_t>(value);          \
-  }                                                                                   \
-  template <typename K, typename T, typename Tag, typename Base>                      \
-  CGAL::Named_function_parameters<K, internal_np::NAME##_t,                           \
-                                  CGAL::Named_function_parameters<T, Tag, Base> >     \
-  NAME(const K& value, const CGAL::Named_function_parameters<T, Tag, Base>& base)     \
-  {                                                                                   \
-    return CGAL::Named_function_parameters<K, internal_np::NAME##_t,                  \
-                                  CGAL::Named_function_parameters<T, Tag, Base> >(value, base); \
+#define CGAL_EMD_PARAMETER(NAME)                                                                        \
+  template <typename K>                                                                                 \
+  CGAL::Named_function_parameters<K, internal_np::NAME##_t>                                             \
+  NAME(const K& value)                                                                                  \
+  {                                                                                                     \
+    return CGAL::Named_function_parameters<K, internal_np::NAME##_t>(value);                            \
+  }                                                                                                     \
+  template <typename K, typename T, typename Tag, typename Base>                                        \
+  CGAL::Named_function_parameters<K, internal_np::NAME##_t,                                             \
+                                  CGAL::Named_function_parameters<T, Tag, Base>>                        \
+  NAME(const K& value, const CGAL::Named_function_parameters<T, Tag, Base>& base)                       \
+  {                                                                                                     \
+    return CGAL::Named_function_parameters<K, internal_np::NAME##_t,                                    \
+                                           CGAL::Named_function_parameters<T, Tag, Base>>(value, base); \
   }
 
 /// \name Package named parameters
@@ -105,30 +105,30 @@ namespace parameters {
 /// table of each function (all the decomposition's parameters in that of
 /// `CGAL::Point_set_EMD_3::Point_set_mode_decomposition::compute()`).
 /// @{
-CGAL_EMD_PARAMETER(alpha)                     ///< Gaussian width α of Eq. 4 (squared length)
-CGAL_EMD_PARAMETER(theta)                     ///< Gaussian width θ of Eq. 14 (length)
-CGAL_EMD_PARAMETER(structure_measure_map)     ///< property map of D (Eq. 16)
-CGAL_EMD_PARAMETER(signal_map)                ///< property map of the signal f (Eq. 2)
-CGAL_EMD_PARAMETER(number_of_imfs)            ///< number of IMFs d
-CGAL_EMD_PARAMETER(decomposition_algorithm)   ///< `Decomposition_algorithm`
-CGAL_EMD_PARAMETER(mean_envelope)             ///< `Mean_envelope`
-CGAL_EMD_PARAMETER(sd_threshold)              ///< SD stop of Eq. 10
-CGAL_EMD_PARAMETER(max_sifting_iterations)    ///< cap on the sifting loop of Algorithm 1
-CGAL_EMD_PARAMETER(min_extrema)               ///< stop when fewer extrema remain
-CGAL_EMD_PARAMETER(mu)                        ///< weight μ of Eq. 18 (scale-free)
-CGAL_EMD_PARAMETER(gamma)                     ///< sharpness γ of Eq. 21
-CGAL_EMD_PARAMETER(tau)                       ///< weight τ of Eq. 11 (scale-free)
+CGAL_EMD_PARAMETER(alpha) ///< Gaussian width α of Eq. 4 (squared length)
+CGAL_EMD_PARAMETER(theta) ///< Gaussian width θ of Eq. 14 (length)
+CGAL_EMD_PARAMETER(structure_measure_map) ///< property map of D (Eq. 16)
+CGAL_EMD_PARAMETER(signal_map) ///< property map of the signal f (Eq. 2)
+CGAL_EMD_PARAMETER(number_of_imfs) ///< number of IMFs d
+CGAL_EMD_PARAMETER(decomposition_algorithm) ///< `Decomposition_algorithm`
+CGAL_EMD_PARAMETER(mean_envelope) ///< `Mean_envelope`
+CGAL_EMD_PARAMETER(sd_threshold) ///< SD stop of Eq. 10
+CGAL_EMD_PARAMETER(max_sifting_iterations) ///< cap on the sifting loop of Algorithm 1
+CGAL_EMD_PARAMETER(min_extrema) ///< stop when fewer extrema remain
+CGAL_EMD_PARAMETER(mu) ///< weight μ of Eq. 18 (scale-free)
+CGAL_EMD_PARAMETER(gamma) ///< sharpness γ of Eq. 21
+CGAL_EMD_PARAMETER(tau) ///< weight τ of Eq. 11 (scale-free)
 CGAL_EMD_PARAMETER(sign_smoothing_iterations) ///< over-smoothing for sign(n·δ) in Eq. 20
-CGAL_EMD_PARAMETER(scaling_coefficients)      ///< φ_i of Eq. 23
-CGAL_EMD_PARAMETER(feature_threshold)         ///< t of Section 5.2
-CGAL_EMD_PARAMETER(solver_tolerance)          ///< tolerance of the iterative envelope solves
-CGAL_EMD_PARAMETER(number_of_passes)          ///< passes of `CGAL::emd_smooth_point_set()`
-CGAL_EMD_PARAMETER(feature_aware_laplacian)   ///< Algorithm 2: edge-cutting signal and reconstruction (`bool`)
-CGAL_EMD_PARAMETER(noise_level)               ///< σ of the input's noise, a length (default: estimated)
-CGAL_EMD_PARAMETER(use_given_normals)         ///< feature-aware operator: the `normal_map` as given, not only its orientation (`bool`)
-CGAL_EMD_PARAMETER(min_structure_measure)     ///< feature points: least structure measure D (Eq. 16), in [0, 1]
-CGAL_EMD_PARAMETER(tile_size)                 ///< `CGAL::emd_smooth_point_set_in_tiles()`: most own points of a tile
-CGAL_EMD_PARAMETER(halo_width)                ///< `CGAL::emd_smooth_point_set_in_tiles()`: reach of a tile around its cell, a length
+CGAL_EMD_PARAMETER(scaling_coefficients) ///< φ_i of Eq. 23
+CGAL_EMD_PARAMETER(feature_threshold) ///< t of Section 5.2
+CGAL_EMD_PARAMETER(solver_tolerance) ///< tolerance of the iterative envelope solves
+CGAL_EMD_PARAMETER(number_of_passes) ///< passes of `CGAL::emd_smooth_point_set()`
+CGAL_EMD_PARAMETER(feature_aware_laplacian) ///< Algorithm 2: edge-cutting signal and reconstruction (`bool`)
+CGAL_EMD_PARAMETER(noise_level) ///< σ of the input's noise, a length (default: estimated)
+CGAL_EMD_PARAMETER(use_given_normals) ///< feature-aware operator: the `normal_map` as given, not only its orientation (`bool`)
+CGAL_EMD_PARAMETER(min_structure_measure) ///< feature points: least structure measure D (Eq. 16), in [0, 1]
+CGAL_EMD_PARAMETER(tile_size) ///< `CGAL::emd_smooth_point_set_in_tiles()`: most own points of a tile
+CGAL_EMD_PARAMETER(halo_width) ///< `CGAL::emd_smooth_point_set_in_tiles()`: reach of a tile around its cell, a length
 /// @}
 #undef CGAL_EMD_PARAMETER
 

@@ -60,7 +60,7 @@ private:
     f.set = reinterpret_cast<Set>(dlsym(RTLD_DEFAULT, "openblas_set_num_threads"));
     // 0: sequential build, 1: pthreads, 2: OpenMP
     const Get parallel = reinterpret_cast<Get>(dlsym(RTLD_DEFAULT, "openblas_get_parallel"));
-    if(f.get == nullptr || f.set == nullptr || parallel == nullptr || parallel() != 1)
+    if (f.get == nullptr || f.set == nullptr || parallel == nullptr || parallel() != 1)
       f = Openblas_thread_functions();
 #endif
     return f;
@@ -78,7 +78,7 @@ inline int openblas_threads()
 inline bool set_openblas_threads(int n)
 {
   const Openblas_thread_functions& f = Openblas_thread_functions::instance();
-  if(f.set == nullptr)
+  if (f.set == nullptr)
     return false;
   f.set(n);
   return true;
@@ -96,9 +96,9 @@ public:
   {
     State& s = state();
     std::lock_guard<std::mutex> lock(s.mutex);
-    if(s.depth++ == 0) {
+    if (s.depth++ == 0) {
       s.saved = openblas_threads();
-      if(s.saved > 1)
+      if (s.saved > 1)
         set_openblas_threads(1);
     }
   }
@@ -106,7 +106,7 @@ public:
   {
     State& s = state();
     std::lock_guard<std::mutex> lock(s.mutex);
-    if(--s.depth == 0 && s.saved > 1)
+    if (--s.depth == 0 && s.saved > 1)
       set_openblas_threads(s.saved);
   }
   Single_threaded_blas_scope(const Single_threaded_blas_scope&) = delete;

@@ -51,7 +51,7 @@ template <class Body>
 void for_each_row_chunk(Eigen::Index n, bool parallel, const Body& body)
 {
   for_each_chunk(std::size_t(cg_chunks(n)), 1, parallel, [&](std::size_t c0, std::size_t c1) {
-    for(std::size_t ch = c0; ch < c1; ++ch)
+    for (std::size_t ch = c0; ch < c1; ++ch)
       body(Eigen::Index(ch) * cg_row_chunk, std::min(n, Eigen::Index(ch + 1) * cg_row_chunk));
   });
 }
@@ -62,9 +62,9 @@ inline double strided_dot(const double* x, Eigen::Index ra, const double* y, Eig
 {
   double s[4] = {0., 0., 0., 0.};
   Eigen::Index i = b;
-  for(; i + 4 <= e; i += 4)
-    for(int t = 0; t < 4; ++t) s[t] += x[(i + t) * ra] * y[(i + t) * rb];
-  for(; i < e; ++i) s[i % 4] += x[i * ra] * y[i * rb];
+  for (; i + 4 <= e; i += 4)
+    for (int t = 0; t < 4; ++t) s[t] += x[(i + t) * ra] * y[(i + t) * rb];
+  for (; i < e; ++i) s[i % 4] += x[i * ra] * y[i * rb];
   return (s[0] + s[1]) + (s[2] + s[3]);
 }
 
@@ -105,14 +105,14 @@ struct Block_PCG_report : PCG_report
 inline Eigen::VectorXd lanczos_ritz_values(const std::vector<double>& alpha, const std::vector<double>& beta)
 {
   const Eigen::Index m = Eigen::Index(std::min(alpha.size(), beta.size() + 1));
-  if(m < 2)
+  if (m < 2)
     return Eigen::VectorXd();
   Eigen::VectorXd diag(m), off(m - 1);
-  for(Eigen::Index j = 0; j < m; ++j)
+  for (Eigen::Index j = 0; j < m; ++j)
     diag[j] = 1. / alpha[std::size_t(j)] + (j > 0 ? beta[std::size_t(j - 1)] / alpha[std::size_t(j - 1)] : 0.);
-  for(Eigen::Index j = 0; j + 1 < m; ++j)
+  for (Eigen::Index j = 0; j + 1 < m; ++j)
     off[j] = std::sqrt(beta[std::size_t(j)]) / alpha[std::size_t(j)];
-  if(!diag.allFinite() || !off.allFinite()) // a breakdown (α = 0): no estimate
+  if (!diag.allFinite() || !off.allFinite()) // a breakdown (α = 0): no estimate
     return Eigen::VectorXd();
   Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> es;
   es.computeFromTridiagonal(diag, off, Eigen::EigenvaluesOnly);
@@ -126,9 +126,9 @@ inline void sum_chunks(const std::vector<double>& partial, Eigen::Index r, const
 {
   sums.assign(std::size_t(r), 0.);
   const std::size_t nch = partial.size() / std::size_t(std::max<Eigen::Index>(r, 1));
-  for(std::size_t ch = 0; ch < nch; ++ch)
-    for(Eigen::Index c = 0; c < r; ++c)
-      if(active[std::size_t(c)]) sums[std::size_t(c)] += partial[ch * std::size_t(r) + std::size_t(c)];
+  for (std::size_t ch = 0; ch < nch; ++ch)
+    for (Eigen::Index c = 0; c < r; ++c)
+      if (active[std::size_t(c)]) sums[std::size_t(c)] += partial[ch * std::size_t(r) + std::size_t(c)];
 }
 
 // The dot products of the columns of A and B that `active` selects, each as `column_dot()`.
@@ -139,8 +139,8 @@ inline void column_dots(const Row_block& A, const Row_block& B, const std::vecto
   std::vector<double> partial(std::size_t(cg_chunks(n) * r), 0.);
   for_each_row_chunk(n, parallel, [&](Eigen::Index b, Eigen::Index e) {
     const std::size_t ch = std::size_t(b / cg_row_chunk);
-    for(Eigen::Index c = 0; c < r; ++c)
-      if(active[std::size_t(c)])
+    for (Eigen::Index c = 0; c < r; ++c)
+      if (active[std::size_t(c)])
         partial[ch * std::size_t(r) + std::size_t(c)] = strided_dot(A.data() + c, r, B.data() + c, r, b, e);
   });
   sum_chunks(partial, r, active, dots);
@@ -157,14 +157,14 @@ inline void cg_update_columns(Row_block& X, Row_block& R, const Row_block& P, co
   std::vector<double> partial(std::size_t(cg_chunks(n) * r), 0.);
   for_each_row_chunk(n, parallel, [&](Eigen::Index b, Eigen::Index e) {
     const std::size_t ch = std::size_t(b / cg_row_chunk);
-    for(Eigen::Index c = 0; c < r; ++c) {
-      if(!active[std::size_t(c)]) continue;
+    for (Eigen::Index c = 0; c < r; ++c) {
+      if (!active[std::size_t(c)]) continue;
       const double a = alpha[std::size_t(c)];
       double* x = X.data() + c;
       double* res = R.data() + c;
       const double* p = P.data() + c;
       const double* q = Q.data() + c;
-      for(Eigen::Index i = b; i < e; ++i) {
+      for (Eigen::Index i = b; i < e; ++i) {
         x[i * r] += a * p[i * r];
         res[i * r] -= a * q[i * r];
       }
@@ -180,12 +180,12 @@ inline void cg_direction_columns(Row_block& P, const Row_block& Z, const std::ve
 {
   const Eigen::Index n = P.rows(), r = P.cols();
   for_each_row_chunk(n, parallel, [&](Eigen::Index b, Eigen::Index e) {
-    for(Eigen::Index c = 0; c < r; ++c) {
-      if(!active[std::size_t(c)]) continue;
+    for (Eigen::Index c = 0; c < r; ++c) {
+      if (!active[std::size_t(c)]) continue;
       const double bc = beta[std::size_t(c)];
       double* p = P.data() + c;
       const double* z = Z.data() + c;
-      for(Eigen::Index i = b; i < e; ++i) p[i * r] = z[i * r] + bc * p[i * r];
+      for (Eigen::Index i = b; i < e; ++i) p[i * r] = z[i * r] + bc * p[i * r];
     }
   });
 }
@@ -208,61 +208,73 @@ Block_PCG_report block_conjugate_gradient(ApplyA&& apply_A, ApplyP&& apply_P, co
   const Eigen::Index n = B.rows(), r = B.cols();
   const std::size_t nr = std::size_t(r);
   CGAL_assertion(tolerances.size() == nr);
-  if(X.rows() != n || X.cols() != r) X = Row_block::Zero(n, r);
+  if (X.rows() != n || X.cols() != r) X = Row_block::Zero(n, r);
   std::vector<double> bn(nr), rn(nr), rz(nr), dots, alpha(nr, 0.), beta(nr, 0.), rn2;
   std::vector<char> done(nr, 0), active(nr, 0);
   rep.column_iterations.assign(nr, 0);
   rep.lanczos_alpha.assign(nr, {});
   rep.lanczos_beta.assign(nr, {});
   Row_block R, Z, P, Q;
-  for(Row_block* M : {&R, &Z, &P, &Q}) resize_on_huge_pages(*M, n, r);
+  for (Row_block* M : {&R, &Z, &P, &Q}) resize_on_huge_pages(*M, n, r);
   apply_A(X, Q);
   R = B - Q;
   int n_done = 0;
-  for(Eigen::Index c = 0; c < r; ++c) {
+  for (Eigen::Index c = 0; c < r; ++c) {
     bn[c] = column_norm(B, c);
     rn[c] = column_norm(R, c);
-    if(bn[c] == 0.) { X.col(c).setZero(); rn[c] = 0.; }
-    if(rn[c] <= tolerances[c] * bn[c]) { done[c] = 1; ++n_done; R.col(c).setZero(); }
+    if (bn[c] == 0.) {
+      X.col(c).setZero();
+      rn[c] = 0.;
+    }
+    if (rn[c] <= tolerances[c] * bn[c]) {
+      done[c] = 1;
+      ++n_done;
+      R.col(c).setZero();
+    }
   }
   auto set_active = [&] {
-    for(std::size_t c = 0; c < nr; ++c) active[c] = !done[c];
+    for (std::size_t c = 0; c < nr; ++c) active[c] = !done[c];
   };
-  if(n_done < r) {
+  if (n_done < r) {
     set_active();
     apply_P(R, Z, active);
     P = Z;
     column_dots(R, Z, active, rz, parallel);
-    for(int it = 0; it < max_iterations && n_done < r; ++it) {
+    for (int it = 0; it < max_iterations && n_done < r; ++it) {
       apply_A(P, Q);
       set_active();
       column_dots(P, Q, active, dots, parallel);
-      for(std::size_t c = 0; c < nr; ++c) {
-        if(!active[c]) continue;
-        if(!(dots[c] > 0.)) { // loss of positive definiteness: give up on this column
-          done[c] = 2; ++n_done; active[c] = 0;
-          R.col(Eigen::Index(c)).setZero(); P.col(Eigen::Index(c)).setZero();
+      for (std::size_t c = 0; c < nr; ++c) {
+        if (!active[c]) continue;
+        if (!(dots[c] > 0.)) { // loss of positive definiteness: give up on this column
+          done[c] = 2;
+          ++n_done;
+          active[c] = 0;
+          R.col(Eigen::Index(c)).setZero();
+          P.col(Eigen::Index(c)).setZero();
           continue;
         }
         alpha[c] = rz[c] / dots[c];
         rep.lanczos_alpha[c].push_back(alpha[c]);
       }
       cg_update_columns(X, R, P, Q, alpha, active, rn2, parallel);
-      for(std::size_t c = 0; c < nr; ++c) {
-        if(!active[c]) continue;
+      for (std::size_t c = 0; c < nr; ++c) {
+        if (!active[c]) continue;
         rn[c] = std::sqrt(rn2[c]);
         rep.column_iterations[c] = it + 1;
-        if(rn[c] <= tolerances[c] * bn[c]) {
-          done[c] = 1; ++n_done;
-          R.col(Eigen::Index(c)).setZero(); P.col(Eigen::Index(c)).setZero();
+        if (rn[c] <= tolerances[c] * bn[c]) {
+          done[c] = 1;
+          ++n_done;
+          R.col(Eigen::Index(c)).setZero();
+          P.col(Eigen::Index(c)).setZero();
         }
       }
-      if(n_done == r) break;
+      if (n_done == r) break;
       set_active();
       apply_P(R, Z, active);
       column_dots(R, Z, active, dots, parallel);
-      for(std::size_t c = 0; c < nr; ++c) {
-        if(!active[c]) continue;
+      for (std::size_t c = 0; c < nr; ++c) {
+        if (!active[c]) continue;
         beta[c] = dots[c] / rz[c];
         rep.lanczos_beta[c].push_back(beta[c]);
         rz[c] = dots[c];
@@ -273,7 +285,7 @@ Block_PCG_report block_conjugate_gradient(ApplyA&& apply_A, ApplyP&& apply_P, co
   rep.converged = true;
   rep.column_residuals.assign(nr, 0.);
   rep.column_converged.assign(nr, 0);
-  for(std::size_t c = 0; c < nr; ++c) {
+  for (std::size_t c = 0; c < nr; ++c) {
     rep.column_converged[c] = (done[c] == 1);
     rep.column_residuals[c] = (bn[c] > 0.) ? rn[c] / bn[c] : 0.;
     rep.converged = rep.converged && rep.column_converged[c];

@@ -60,16 +60,16 @@ public:
                                                                 int s, int stride, double omega, bool add)
   {
     double acc[max_block_size * R];
-    for(int k = 0; k < s * R; ++k) acc[k] = 0.;
-    for(int v = 0; v < s; ++v) {
+    for (int k = 0; k < s * R; ++k) acc[k] = 0.;
+    for (int v = 0; v < s; ++v) {
       const float* m = M + std::size_t(v) * std::size_t(s);
       double xv[R];
-      for(int c = 0; c < R; ++c) xv[c] = x[std::size_t(v) * std::size_t(stride) + std::size_t(c)];
-      for(int u = 0; u < s; ++u)
-        for(int c = 0; c < R; ++c) acc[u * R + c] += double(m[u]) * xv[c];
+      for (int c = 0; c < R; ++c) xv[c] = x[std::size_t(v) * std::size_t(stride) + std::size_t(c)];
+      for (int u = 0; u < s; ++u)
+        for (int c = 0; c < R; ++c) acc[u * R + c] += double(m[u]) * xv[c];
     }
-    for(int u = 0; u < s; ++u)
-      for(int c = 0; c < R; ++c) {
+    for (int u = 0; u < s; ++u)
+      for (int c = 0; c < R; ++c) {
         double& o = y[std::size_t(u) * std::size_t(stride) + std::size_t(c)];
         o = add ? o + omega * acc[u * R + c] : omega * acc[u * R + c];
       }
@@ -91,14 +91,13 @@ public:
                           double omega, bool add)
   {
 #ifdef CGAL_POINT_SET_EMD_3_CPU_DISPATCH
-    if(has_avx2_fma()) {
+    if (has_avx2_fma()) {
       block_times_avx2<R>(M, x, y, s, stride, omega, add);
       return;
     }
 #endif
     block_times_body<R>(M, x, y, s, stride, omega, add);
   }
-
 
   /// `L` (n x n, compressed) and the compressed row-major arrays of L (`row_ptr`,
   /// `row_idx`, `row_val`); the blocks are those of LᵀL + shift I.  Returns false if a
@@ -118,15 +117,15 @@ public:
     std::vector<char> ok(ng, 1);
     for_each_chunk(ng, 16, parallel, [&](std::size_t g0, std::size_t g1) {
       std::vector<double> X(s2);
-      for(std::size_t g = g0; g < g1; ++g) {
+      for (std::size_t g = g0; g < g1; ++g) {
         assemble(L, row_ptr, row_idx, row_val, g);
         const int s = block_rows(g);
-        for(int u = 0; u < s; ++u) m_block[g * s2 + std::size_t(u) * std::size_t(s + 1)] += shift;
+        for (int u = 0; u < s; ++u) m_block[g * s2 + std::size_t(u) * std::size_t(s + 1)] += shift;
         ok[g] = invert(m_block.data() + g * s2, X.data(), s);
         std::copy(X.begin(), X.begin() + std::ptrdiff_t(s) * s, m_inverse.begin() + std::ptrdiff_t(g * s2));
       }
     });
-    for(int c = 0; c < 2; ++c) m_column[c] = Column();
+    for (int c = 0; c < 2; ++c) m_column[c] = Column();
     m_built = std::find(ok.begin(), ok.end(), char(0)) == ok.end();
     return m_built;
   }
@@ -154,19 +153,23 @@ public:
     col.own.assign(ng, 0);
     col.offset.assign(ng, 0);
     std::size_t total = 0;
-    for(std::size_t g = 0; g < ng; ++g) {
+    for (std::size_t g = 0; g < ng; ++g) {
       const Eigen::Index b = Eigen::Index(g) * m_size, e = b + block_rows(g);
       bool changed = false;
-      for(Eigen::Index i = b; i < e && !changed; ++i)
+      for (Eigen::Index i = b; i < e && !changed; ++i)
         changed = is_anchor[std::size_t(i)] != 0 || (d.size() == m_n && d[i] > 0.);
-      if(changed) { col.own[g] = 1; col.offset[g] = total; total += s2; }
+      if (changed) {
+        col.own[g] = 1;
+        col.offset[g] = total;
+        total += s2;
+      }
     }
     col.inverse.resize(total);
     col.ready = true;
     for_each_chunk(ng, 16, m_parallel, [&](std::size_t g0, std::size_t g1) {
       std::vector<double> B(s2), X(s2);
-      for(std::size_t g = g0; g < g1; ++g)
-        if(col.own[g]) {
+      for (std::size_t g = g0; g < g1; ++g)
+        if (col.own[g]) {
           reduced_inverse(g, is_anchor, d, B, X);
           std::copy(X.begin(), X.end(), col.inverse.begin() + std::ptrdiff_t(col.offset[g]));
         }
@@ -183,18 +186,18 @@ public:
   {
     const Eigen::Index r = R.cols();
     CGAL_assertion(r <= 2);
-    for(Eigen::Index c = 0; c < r; ++c) CGAL_assertion(!use[c] || m_column[c].ready);
+    for (Eigen::Index c = 0; c < r; ++c) CGAL_assertion(!use[c] || m_column[c].ready);
     const double* x = R.data();
     double* y = out.data();
     for_each_block([&](std::size_t g, Eigen::Index b, int s) {
       const float* M[2] = {nullptr, nullptr};
-      for(Eigen::Index c = 0; c < r; ++c)
-        if(use[c]) M[c] = inverse(int(c), g);
-      if(r == 2 && M[0] != nullptr && M[0] == M[1])
+      for (Eigen::Index c = 0; c < r; ++c)
+        if (use[c]) M[c] = inverse(int(c), g);
+      if (r == 2 && M[0] != nullptr && M[0] == M[1])
         block_times_columns(M[0], x, y, b, s, 2, omega, add);
       else
-        for(Eigen::Index c = 0; c < r; ++c)
-          if(M[c] != nullptr) block_times<1>(M[c], x + b * r + c, y + b * r + c, s, int(r), omega, add);
+        for (Eigen::Index c = 0; c < r; ++c)
+          if (M[c] != nullptr) block_times<1>(M[c], x + b * r + c, y + b * r + c, s, int(r), omega, add);
     });
   }
 
@@ -232,7 +235,7 @@ public:
 private:
   struct Column
   {
-    std::vector<float> inverse;      // the blocks of this slot that differ from the base
+    std::vector<float> inverse; // the blocks of this slot that differ from the base
     std::vector<std::size_t> offset; // where block g is in `inverse` (when own[g])
     std::vector<char> own;
     bool ready = false;
@@ -242,7 +245,7 @@ private:
 
   void require_assembled_blocks() const
   {
-    if(!has_assembled_blocks())
+    if (!has_assembled_blocks())
       throw std::logic_error("Block_jacobi_smoother: the assembled blocks were discarded");
   }
 
@@ -251,7 +254,7 @@ private:
   void for_each_block(const Body& body) const
   {
     for_each_chunk(groups(), 64, m_parallel, [&](std::size_t g0, std::size_t g1) {
-      for(std::size_t g = g0; g < g1; ++g) body(g, Eigen::Index(g) * m_size, block_rows(g));
+      for (std::size_t g = g0; g < g1; ++g) body(g, Eigen::Index(g) * m_size, block_rows(g));
     });
   }
   int block_rows(std::size_t g) const
@@ -263,7 +266,7 @@ private:
   {
     const Column& col = m_column[slot];
     const std::size_t s2 = std::size_t(m_size) * std::size_t(m_size);
-    if(col.ready && col.own[g]) return col.inverse.data() + col.offset[g];
+    if (col.ready && col.own[g]) return col.inverse.data() + col.offset[g];
     return m_inverse.data() + g * s2;
   }
 
@@ -276,11 +279,11 @@ private:
     const std::size_t s2 = std::size_t(m_size) * std::size_t(m_size);
     const int b = int(Eigen::Index(g) * m_size), s = block_rows(g);
     double* B = m_block.data() + g * s2;
-    for(int j = b; j < b + s; ++j)
-      for(SpMat::InnerIterator it(L, j); it; ++it) {
+    for (int j = b; j < b + s; ++j)
+      for (SpMat::InnerIterator it(L, j); it; ++it) {
         const int r = int(it.row());
         const int* end = row_idx + row_ptr[r + 1];
-        for(const int* p = std::lower_bound(row_idx + row_ptr[r], end, b); p != end && *p < b + s; ++p)
+        for (const int* p = std::lower_bound(row_idx + row_ptr[r], end, b); p != end && *p < b + s; ++p)
           B[std::size_t(*p - b) + std::size_t(j - b) * std::size_t(s)] += row_val[p - row_idx] * it.value();
       }
   }
@@ -293,14 +296,14 @@ private:
     Eigen::Map<const Eigen::MatrixXd> M(A, s, s);
     Eigen::Map<Eigen::MatrixXd> Y(X, s, s);
     Eigen::LLT<Eigen::MatrixXd> llt(M);
-    if(llt.info() == Eigen::Success) {
+    if (llt.info() == Eigen::Success) {
       Y = llt.solve(Eigen::MatrixXd::Identity(s, s));
       const Eigen::MatrixXd Yt = Y.transpose();
       Y = 0.5 * (Y + Yt); // exactly symmetric: the V-cycle applies it before and after
-      if(Y.allFinite()) return true;
+      if (Y.allFinite()) return true;
     }
     Y.setZero();
-    for(int i = 0; i < s; ++i) Y(i, i) = (M(i, i) > 0.) ? 1. / M(i, i) : 0.;
+    for (int i = 0; i < s; ++i) Y(i, i) = (M(i, i) > 0.) ? 1. / M(i, i) : 0.;
     return false;
   }
 
@@ -313,31 +316,37 @@ private:
     const Eigen::Index b = Eigen::Index(g) * m_size;
     const int s = block_rows(g);
     std::copy(m_block.begin() + std::ptrdiff_t(g * s2), m_block.begin() + std::ptrdiff_t(g * s2 + std::size_t(s) * std::size_t(s)), B.begin());
-    for(int u = 0; u < s; ++u) {
+    for (int u = 0; u < s; ++u) {
       const Eigen::Index i = b + u;
-      if(is_anchor[std::size_t(i)]) { // decoupled unit row and column
-        for(int v = 0; v < s; ++v) B[std::size_t(u + v * s)] = B[std::size_t(v + u * s)] = 0.;
+      if (is_anchor[std::size_t(i)]) { // decoupled unit row and column
+        for (int v = 0; v < s; ++v) B[std::size_t(u + v * s)] = B[std::size_t(v + u * s)] = 0.;
         B[std::size_t(u + u * s)] = 1.;
-      } else if(d.size() == m_n) {
+      } else if (d.size() == m_n) {
         B[std::size_t(u + u * s)] += d[i];
       }
     }
     invert(B.data(), X.data(), s);
-    for(int u = 0; u < s; ++u)
-      if(is_anchor[std::size_t(b + u)])
-        for(int v = 0; v < s; ++v) X[std::size_t(u + v * s)] = X[std::size_t(v + u * s)] = 0.;
+    for (int u = 0; u < s; ++u)
+      if (is_anchor[std::size_t(b + u)])
+        for (int v = 0; v < s; ++v) X[std::size_t(u + v * s)] = X[std::size_t(v + u * s)] = 0.;
   }
 
   // block_times() for all r columns of the rows [b, b + s) of the row-major blocks x, y.
   static void block_times_columns(const float* M, const double* x, double* y, Eigen::Index b, int s,
                                   Eigen::Index r, double omega, bool add)
   {
-    switch(r) {
-    case 1: block_times<1>(M, x + b, y + b, s, 1, omega, add); return;
-    case 2: block_times<2>(M, x + b * 2, y + b * 2, s, 2, omega, add); return;
-    case 3: block_times<3>(M, x + b * 3, y + b * 3, s, 3, omega, add); return;
+    switch (r) {
+    case 1:
+      block_times<1>(M, x + b, y + b, s, 1, omega, add);
+      return;
+    case 2:
+      block_times<2>(M, x + b * 2, y + b * 2, s, 2, omega, add);
+      return;
+    case 3:
+      block_times<3>(M, x + b * 3, y + b * 3, s, 3, omega, add);
+      return;
     default:
-      for(Eigen::Index c = 0; c < r; ++c)
+      for (Eigen::Index c = 0; c < r; ++c)
         block_times<1>(M, x + b * r + c, y + b * r + c, s, int(r), omega, add);
     }
   }
@@ -346,9 +355,9 @@ private:
   int m_size = 24;
   bool m_parallel = true;
   bool m_built = false;
-  std::vector<double> m_block;  // (LᵀL)_GG per block, column-major, s² apart
+  std::vector<double> m_block; // (LᵀL)_GG per block, column-major, s² apart
   std::vector<float> m_inverse; // their inverses, in single precision: the smoother
-                                // need not be exact, and the products read half the bytes
+    // need not be exact, and the products read half the bytes
   Column m_column[2];
 };
 

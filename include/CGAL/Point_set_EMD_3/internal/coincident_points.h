@@ -26,7 +26,7 @@ namespace internal {
 struct Coincident_points
 {
   std::vector<std::size_t> representative; ///< input index -> distinct index
-  std::vector<std::size_t> first;          ///< distinct index -> its first input index
+  std::vector<std::size_t> first; ///< distinct index -> its first input index
 
   bool any() const { return !representative.empty(); }
   std::size_t input_size(std::size_t distinct) const { return any() ? representative.size() : distinct; }

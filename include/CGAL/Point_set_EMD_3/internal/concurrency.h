@@ -14,9 +14,9 @@
 #include <type_traits>
 
 #ifdef CGAL_LINKED_WITH_TBB
-#include <tbb/blocked_range.h>
-#include <tbb/parallel_for.h>
-#include <tbb/parallel_invoke.h>
+#  include <tbb/blocked_range.h>
+#  include <tbb/parallel_for.h>
+#  include <tbb/parallel_invoke.h>
 #endif
 
 namespace CGAL {
@@ -34,11 +34,11 @@ constexpr bool is_parallel = std::is_convertible<ConcurrencyTag, CGAL::Parallel_
 
 /// Placed at the top of every public function: without TBB, `Parallel_tag` would
 /// otherwise fail deep inside CGAL with an obscure message.
-#define CGAL_POINT_SET_EMD_3_CHECK_CONCURRENCY_TAG(ConcurrencyTag)                          \
-  static_assert(!::CGAL::Point_set_EMD_3::internal::is_parallel<ConcurrencyTag> ||         \
-                ::CGAL::Point_set_EMD_3::internal::tbb_is_available,                       \
-                "Point_set_EMD_3: CGAL::Parallel_tag needs TBB. Link the target "          \
-                "CGAL::TBB_support (find_package(TBB) and include(CGAL_TBB_support)), "    \
+#define CGAL_POINT_SET_EMD_3_CHECK_CONCURRENCY_TAG(ConcurrencyTag)                      \
+  static_assert(!::CGAL::Point_set_EMD_3::internal::is_parallel<ConcurrencyTag> ||      \
+                  ::CGAL::Point_set_EMD_3::internal::tbb_is_available,                  \
+                "Point_set_EMD_3: CGAL::Parallel_tag needs TBB. Link the target "       \
+                "CGAL::TBB_support (find_package(TBB) and include(CGAL_TBB_support)), " \
                 "which defines CGAL_LINKED_WITH_TBB, or use CGAL::Sequential_tag.")
 
 /// Calls `f(i)` for i in [begin, end); in parallel with `Parallel_tag`. Each call
@@ -122,7 +122,7 @@ template <class Body>
 void for_each_chunk(std::size_t n, std::size_t grain, bool parallel, const Body& body)
 {
 #ifdef CGAL_LINKED_WITH_TBB
-  if(parallel && n > grain) {
+  if (parallel && n > grain) {
     tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, grain),
                       [&](const tbb::blocked_range<std::size_t>& r) { body(r.begin(), r.end()); });
     return;
@@ -139,7 +139,7 @@ template <class A, class B>
 void run_concurrently(bool concurrent, A&& a, B&& b)
 {
 #ifdef CGAL_LINKED_WITH_TBB
-  if(concurrent) {
+  if (concurrent) {
     tbb::parallel_invoke(a, b);
     return;
   }

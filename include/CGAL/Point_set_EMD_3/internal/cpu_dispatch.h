@@ -23,7 +23,7 @@
 #define CGAL_POINT_SET_EMD_3_INTERNAL_CPU_DISPATCH_H
 
 #if !defined(CGAL_POINT_SET_EMD_3_NO_CPU_DISPATCH) && (defined(__GNUC__) || defined(__clang__)) && \
-    !defined(_MSC_VER) && defined(__x86_64__) && !(defined(__AVX2__) && defined(__FMA__))
+  !defined(_MSC_VER) && defined(__x86_64__) && !(defined(__AVX2__) && defined(__FMA__))
 #  define CGAL_POINT_SET_EMD_3_CPU_DISPATCH 1
 #  define CGAL_POINT_SET_EMD_3_TARGET_AVX2_FMA __attribute__((target("avx2,fma")))
 #  define CGAL_POINT_SET_EMD_3_KERNEL_BODY __attribute__((always_inline)) inline

@@ -40,8 +40,8 @@ struct Decomposition_settings
   std::size_t sign_smoothing_iterations = 10;
   double solver_tolerance = 1e-6;
   bool feature_aware_laplacian = false; ///< the feature-aware operator of the denoising
-  double noise_level = 0;               ///< σ of the offset gate, a length; 0: estimated
-  bool use_given_normals = false;       ///< feature-aware operator: the user's normals as given
+  double noise_level = 0; ///< σ of the offset gate, a length; 0: estimated
+  bool use_given_normals = false; ///< feature-aware operator: the user's normals as given
 };
 
 /// Local maxima and minima of `s` over the k-neighbourhood (Section 3.2).
@@ -60,7 +60,7 @@ inline void find_extrema(const Neighborhood& nb, const Eigen::VectorXd& s,
     for (std::size_t a = 0; a < nb.k && (is_max || is_min); ++a) {
       const std::size_t j = nbr[a];
       const bool greater = s[Eigen::Index(i)] > s[Eigen::Index(j)] ||
-                           (s[Eigen::Index(i)] == s[Eigen::Index(j)] && i < j);
+        (s[Eigen::Index(i)] == s[Eigen::Index(j)] && i < j);
       if (greater)
         is_min = false;
       else
@@ -197,10 +197,10 @@ struct Decomposition_result
 template <typename ConcurrencyTag>
 bool decompose_signal(const Neighborhood& nb, const std::vector<Vec3>& points,
                       Eigen::SparseMatrix<double>&& L_envelope,
-                             const std::vector<double>& f, const std::vector<double>& D,
-                             const std::vector<double>& sign, const Decomposition_settings& settings,
-                             double mu_scale, Decomposition_result& result, Progress& progress,
-                             double from, double to)
+                      const std::vector<double>& f, const std::vector<double>& D,
+                      const std::vector<double>& sign, const Decomposition_settings& settings,
+                      double mu_scale, Decomposition_result& result, Progress& progress,
+                      double from, double to)
 {
   const Single_threaded_blas_scope one_blas_thread; // the coarse factorisations and solves are small and run in pairs
   Envelope_solver_options options;
@@ -252,18 +252,18 @@ bool decompose_signal(const Neighborhood& nb, const std::vector<Vec3>& points,
       lower_guess = lower;
       const Eigen::VectorXd mean = shock ? shock_filter_mean(upper, lower, sign, D, settings.gamma)
                                          : Eigen::VectorXd(0.5 * (upper + lower));
-      const Eigen::VectorXd next = s - mean;                                           // Alg. 1, step 7
+      const Eigen::VectorXd next = s - mean; // Alg. 1, step 7
       ++iterations;
-      const double sd = sifting_sd(s, next);                                           // Eq. 10
+      const double sd = sifting_sd(s, next); // Eq. 10
       s = next;
       if (feature_aware || sd < settings.sd_threshold)
         break;
     }
     if (stop)
       break;
-    result.imfs.push_back(s);                          // h_k (Alg. 1 step 9, Alg. 2 step 6)
+    result.imfs.push_back(s); // h_k (Alg. 1 step 9, Alg. 2 step 6)
     result.sifting_iterations.push_back(iterations);
-    r -= s;                                            // r_k = r_{k-1} - h_k
+    r -= s; // r_k = r_{k-1} - h_k
     progress.enter_stage(from, to);
     if (!progress.report(double(level + 1) / double(settings.number_of_imfs)))
       return false;

@@ -126,7 +126,6 @@ struct Envelope_solve_report
 class Envelope_solver
 {
 public:
-
   /// `points` (optional, size n): the point coordinates, for the linear coarse space of
   /// PCG_two_level (`Two_level_settings::linear_coarse_space`).
   /// With `points`, the solver also works internally on the points sorted along a
@@ -138,14 +137,14 @@ public:
     : m_options(options), m_cholesky(options.ordering)
   {
     const Eigen::Index n = L.rows();
-    if(L.cols() != n)
+    if (L.cols() != n)
       throw std::invalid_argument("Envelope_solver: L must be square");
     m_k = (n > 0) ? neighbors.size() / static_cast<std::size_t>(n) : 0;
-    if(m_k * static_cast<std::size_t>(n) != neighbors.size())
+    if (m_k * static_cast<std::size_t>(n) != neighbors.size())
       throw std::invalid_argument("Envelope_solver: neighbors must have n*k entries");
-    if(points != nullptr && Eigen::Index(points->size()) != n) points = nullptr;
+    if (points != nullptr && Eigen::Index(points->size()) != n) points = nullptr;
     Trace_timer step_timer;
-    if(points != nullptr) m_order = Locality_order(*points);
+    if (points != nullptr) m_order = Locality_order(*points);
     const double order_seconds = step_timer.seconds();
     step_timer.restart();
     assign_by_swap(m_L, m_order.permute_matrix(L, options.parallel));
@@ -158,24 +157,24 @@ public:
     convert_storage_order(m_L, m_Lr); // L, row-major; Lᵀ is read from the arrays of m_L
 
     m_diagA = Eigen::VectorXd::Zero(n); // diag(LᵀL) = squared column norms of L
-    for(Eigen::Index j = 0; j < n; ++j)
-      for(SpMat::InnerIterator it(m_L, j); it; ++it)
+    for (Eigen::Index j = 0; j < n; ++j)
+      for (SpMat::InnerIterator it(m_L, j); it; ++it)
         m_diagA[j] += it.value() * it.value();
     m_mean_diag = (n > 0) ? m_diagA.mean() : 1.;
-    if(!(m_mean_diag > 0.)) m_mean_diag = 1.;
+    if (!(m_mean_diag > 0.)) m_mean_diag = 1.;
     trace_solves("envelope solver: morton %.3f permute %.3f copies %.3f\n", order_seconds, permute_seconds,
                  step_timer.seconds());
 
-    if(options.strategy == Envelope_strategy::PCG_jacobi)
+    if (options.strategy == Envelope_strategy::PCG_jacobi)
       return;
-    if(options.strategy == Envelope_strategy::PCG_two_level) {
+    if (options.strategy == Envelope_strategy::PCG_two_level) {
       m_ordered_points = std::move(ordered_points); // for the coarse space, built on first need
       return;
     }
     assign_by_swap(m_Aupper, normal_matrix_upper());
-    if(options.strategy == Envelope_strategy::PCG_shifted_cholesky)
+    if (options.strategy == Envelope_strategy::PCG_shifted_cholesky)
       setup_preconditioner();
-    if(options.strategy == Envelope_strategy::Direct)
+    if (options.strategy == Envelope_strategy::Direct)
       setup_direct();
   }
 
@@ -187,7 +186,7 @@ public:
                               const Eigen::VectorXd* initial_guess = nullptr)
   {
     const Eigen::Index n = m_L.rows();
-    if(f.size() != n)
+    if (f.size() != n)
       throw std::invalid_argument("Envelope_solver::interpolate: f has the wrong size");
     const std::vector<std::size_t> a = anchors_to_internal(anchors);
     const Eigen::VectorXd guess = guess_to_internal(initial_guess);
@@ -211,16 +210,16 @@ public:
                    const Eigen::VectorXd* lower_guess = nullptr)
   {
     const Eigen::Index n = m_L.rows();
-    if(f.size() != n)
+    if (f.size() != n)
       throw std::invalid_argument("Envelope_solver::interpolate: f has the wrong size");
     const std::vector<std::size_t> a = anchors_to_internal(maxima), b = anchors_to_internal(minima);
     const Eigen::VectorXd fi = m_order.rows_to_internal(f);
     const Eigen::VectorXd ga = guess_to_internal(upper_guess), gb = guess_to_internal(lower_guess);
     const bool block = (m_options.strategy == Envelope_strategy::PCG_two_level ||
                         m_options.strategy == Envelope_strategy::PCG_jacobi) &&
-                       !a.empty() && !b.empty();
+      !a.empty() && !b.empty();
     Eigen::VectorXd upper, lower;
-    if(!block) {
+    if (!block) {
       upper = interpolate_in_internal_order(a, fi, m, ga.size() ? &ga : nullptr, m_report);
       lower = interpolate_in_internal_order(b, fi, m, gb.size() ? &gb : nullptr, m_second_report);
     } else {
@@ -230,7 +229,7 @@ public:
       bool setup_failed = false;
       std::vector<Eigen::VectorXd> g = solve_pcg({&sa, &sb}, {ga.size() ? &ga : nullptr, gb.size() ? &gb : nullptr},
                                                  {&m_report, &m_second_report}, &setup_failed);
-      if(setup_failed) { // each envelope on its own, as two interpolate() calls would do
+      if (setup_failed) { // each envelope on its own, as two interpolate() calls would do
         upper = interpolate_in_internal_order(a, fi, m, ga.size() ? &ga : nullptr, m_report);
         lower = interpolate_in_internal_order(b, fi, m, gb.size() ? &gb : nullptr, m_second_report);
       } else {
@@ -248,8 +247,8 @@ private:
   {
     const std::size_t n = std::size_t(m_L.rows());
     std::vector<std::size_t> a(anchors.size());
-    for(std::size_t t = 0; t < anchors.size(); ++t) {
-      if(anchors[t] >= n)
+    for (std::size_t t = 0; t < anchors.size(); ++t) {
+      if (anchors[t] >= n)
         throw std::out_of_range("Envelope_solver::interpolate: anchor index");
       a[t] = m_order.new_index(anchors[t]);
     }
@@ -258,7 +257,7 @@ private:
 
   Eigen::VectorXd guess_to_internal(const Eigen::VectorXd* guess) const
   {
-    if(guess == nullptr || guess->size() != m_L.rows())
+    if (guess == nullptr || guess->size() != m_L.rows())
       return Eigen::VectorXd();
     return m_order.rows_to_internal(*guess);
   }
@@ -279,15 +278,18 @@ private:
     Envelope_system sys;
     sys.is_anchor.assign(static_cast<std::size_t>(n), 0);
     set_zero_on_huge_pages(sys.fhat, n, 1);
-    for(std::size_t a : anchors) {
-      if(a >= static_cast<std::size_t>(n))
+    for (std::size_t a : anchors) {
+      if (a >= static_cast<std::size_t>(n))
         throw std::out_of_range("Envelope_solver::interpolate: anchor index");
       sys.is_anchor[a] = 1;
       sys.fhat[Eigen::Index(a)] = f[Eigen::Index(a)];
     }
     std::size_t n_anchors = 0;
-    for(Eigen::Index i = 0; i < n; ++i)
-      if(sys.is_anchor[std::size_t(i)]) { sys.mean_anchor += sys.fhat[i]; ++n_anchors; }
+    for (Eigen::Index i = 0; i < n; ++i)
+      if (sys.is_anchor[std::size_t(i)]) {
+        sys.mean_anchor += sys.fhat[i];
+        ++n_anchors;
+      }
     sys.mean_anchor /= double(std::max<std::size_t>(1, n_anchors));
 
     // weighted term of Eq. 18 (m > 0): diagonal D and vector c on the free set
@@ -295,13 +297,13 @@ private:
     set_zero_on_huge_pages(sys.D, n, 1);
     set_zero_on_huge_pages(c, n, 1);
     const double m2 = m * m;
-    if(m2 > 0. && m_k > 0) {
-      for(Eigen::Index i = 0; i < n; ++i) {
-        if(!sys.is_anchor[std::size_t(i)]) continue;
+    if (m2 > 0. && m_k > 0) {
+      for (Eigen::Index i = 0; i < n; ++i) {
+        if (!sys.is_anchor[std::size_t(i)]) continue;
         const Neighbor_index* nb = m_neighbors.data() + std::size_t(i) * m_k;
-        for(std::size_t t = 0; t < m_k; ++t) {
+        for (std::size_t t = 0; t < m_k; ++t) {
           const std::size_t j = nb[t];
-          if(j >= std::size_t(n) || sys.is_anchor[j]) continue;
+          if (j >= std::size_t(n) || sys.is_anchor[j]) continue;
           sys.D[Eigen::Index(j)] += m2;
           c[Eigen::Index(j)] += m2 * f[i];
         }
@@ -328,15 +330,15 @@ private:
     const Eigen::Index n = m_L.rows();
     report = Envelope_solve_report();
     report.strategy = m_options.strategy;
-    if(f.size() != n)
+    if (f.size() != n)
       throw std::invalid_argument("Envelope_solver::interpolate: f has the wrong size");
-    if(anchors.empty()) {
+    if (anchors.empty()) {
       report.success = true;
       return Eigen::VectorXd::Zero(n);
     }
     const Envelope_system sys = make_system(anchors, f, m);
     Eigen::VectorXd g;
-    if(m_options.strategy == Envelope_strategy::Direct)
+    if (m_options.strategy == Envelope_strategy::Direct)
       g = solve_direct(sys.is_anchor, sys.fhat, sys.D, sys.b, report);
     else
       g = std::move(solve_pcg({&sys}, {initial_guess}, {&report})[0]);
@@ -349,10 +351,10 @@ private:
                                const std::vector<std::size_t>& anchors, const Eigen::VectorXd& f,
                                Envelope_solve_report& report)
   {
-    if(!report.success && m_options.direct_fallback &&
-       m_options.strategy != Envelope_strategy::Direct) {
-      if(!m_direct_ready) {
-        if(m_Aupper.size() == 0)
+    if (!report.success && m_options.direct_fallback &&
+        m_options.strategy != Envelope_strategy::Direct) {
+      if (!m_direct_ready) {
+        if (m_Aupper.size() == 0)
           assign_by_swap(m_Aupper, normal_matrix_upper());
         setup_direct();
       }
@@ -361,7 +363,7 @@ private:
       report.iterations = its;
       report.strategy = Envelope_strategy::Direct;
     }
-    for(std::size_t a : anchors) g[Eigen::Index(a)] = f[Eigen::Index(a)];
+    for (std::size_t a : anchors) g[Eigen::Index(a)] = f[Eigen::Index(a)];
     return g;
   }
 
@@ -388,8 +390,8 @@ private:
 
   static void mask(Eigen::VectorXd& v, const std::vector<char>& is_anchor)
   {
-    for(Eigen::Index i = 0; i < v.size(); ++i)
-      if(is_anchor[std::size_t(i)]) v[i] = 0.;
+    for (Eigen::Index i = 0; i < v.size(); ++i)
+      if (is_anchor[std::size_t(i)]) v[i] = 0.;
   }
 
   void setup_preconditioner()
@@ -399,13 +401,21 @@ private:
     // the diagonal is structurally present in LᵀL (a column of L is never empty
     // when L has a non-zero diagonal); add σ, inserting defensively if absent
     bool all_diag = true;
-    for(Eigen::Index j = 0; j < M.cols(); ++j) {
+    for (Eigen::Index j = 0; j < M.cols(); ++j) {
       double* d = nullptr;
-      for(SpMat::InnerIterator it(M, j); it; ++it)
-        if(it.row() == j) { d = &it.valueRef(); break; }
-      if(d) *d += sigma; else { all_diag = false; break; }
+      for (SpMat::InnerIterator it(M, j); it; ++it)
+        if (it.row() == j) {
+          d = &it.valueRef();
+          break;
+        }
+      if (d)
+        *d += sigma;
+      else {
+        all_diag = false;
+        break;
+      }
     }
-    if(!all_diag) {
+    if (!all_diag) {
       SpMat I(M.rows(), M.cols());
       I.setIdentity();
       M = SpMat(m_Aupper + sigma * I);
@@ -416,7 +426,8 @@ private:
   void setup_direct()
   {
     Sparse_cholesky& chol = (m_options.strategy == Envelope_strategy::Direct)
-                              ? m_cholesky : m_direct_cholesky;
+      ? m_cholesky
+      : m_direct_cholesky;
     chol = Sparse_cholesky(m_options.ordering);
     m_direct_ready = chol.analyze(m_Aupper);
   }
@@ -426,28 +437,31 @@ private:
                                Envelope_solve_report& report)
   {
     Sparse_cholesky& chol = (m_options.strategy == Envelope_strategy::Direct)
-                              ? m_cholesky : m_direct_cholesky;
+      ? m_cholesky
+      : m_direct_cholesky;
     // B: same pattern as the upper triangle of LᵀL; anchor rows/columns zeroed with
     // their diagonal kept (so that B stays well scaled), m² D added on the free diagonal.
     SpMat B = m_Aupper;
     const Eigen::Index n = B.cols();
-    for(Eigen::Index j = 0; j < n; ++j) {
+    for (Eigen::Index j = 0; j < n; ++j) {
       const bool aj = is_anchor[std::size_t(j)] != 0;
-      for(SpMat::InnerIterator it(B, j); it; ++it) {
+      for (SpMat::InnerIterator it(B, j); it; ++it) {
         const Eigen::Index i = it.row();
-        if(i == j) { if(!aj) it.valueRef() += D[j]; }
-        else if(aj || is_anchor[std::size_t(i)]) it.valueRef() = 0.;
+        if (i == j) {
+          if (!aj) it.valueRef() += D[j];
+        } else if (aj || is_anchor[std::size_t(i)])
+          it.valueRef() = 0.;
       }
     }
     Eigen::VectorXd rhs = b;
-    for(Eigen::Index i = 0; i < n; ++i)
-      if(is_anchor[std::size_t(i)]) rhs[i] = m_diagA[i] * fhat[i];
+    for (Eigen::Index i = 0; i < n; ++i)
+      if (is_anchor[std::size_t(i)]) rhs[i] = m_diagA[i] * fhat[i];
     report.success = m_direct_ready && chol.factorize(B);
-    if(!report.success)
+    if (!report.success)
       return fhat;
     Eigen::MatrixXd X;
     report.success = chol.solve(Eigen::MatrixXd(rhs), X);
-    if(!report.success)
+    if (!report.success)
       return fhat;
     return X.col(0);
   }
@@ -460,13 +474,13 @@ private:
                                          const std::vector<Envelope_solve_report*>& reports,
                                          bool* setup_failed = nullptr)
   {
-    if(setup_failed != nullptr) *setup_failed = false;
+    if (setup_failed != nullptr) *setup_failed = false;
     const Eigen::Index n = m_L.rows(), r = Eigen::Index(sys.size());
     CGAL_assertion(r >= 1 && r <= 2 && guesses.size() == sys.size() && reports.size() == sys.size());
     const bool par = m_options.parallel;
     const Envelope_strategy strategy = m_options.strategy;
     std::vector<Eigen::VectorXd> fail;
-    for(const Envelope_system* s : sys) fail.push_back(s->fhat);
+    for (const Envelope_system* s : sys) fail.push_back(s->fhat);
 
     // per column: strategy, diagonal m²D, anchor mask, inverse diagonal
     bool coarse[2] = {false, false};
@@ -474,41 +488,42 @@ private:
     resize_on_huge_pages(D, n, r);
     resize_on_huge_pages(inv_diag, n, r);
     std::vector<char> msk(static_cast<std::size_t>(n * r));
-    for(Eigen::Index c = 0; c < r; ++c) {
+    for (Eigen::Index c = 0; c < r; ++c) {
       const Envelope_system& s = *sys[std::size_t(c)];
       const bool jacobi = strategy == Envelope_strategy::PCG_jacobi ||
-                          (strategy == Envelope_strategy::PCG_two_level && densely_anchored(s.is_anchor));
+        (strategy == Envelope_strategy::PCG_two_level && densely_anchored(s.is_anchor));
       coarse[c] = strategy == Envelope_strategy::PCG_two_level && !jacobi;
       reports[std::size_t(c)]->strategy = jacobi ? Envelope_strategy::PCG_jacobi : strategy;
       D.col(c) = s.D;
-      for(Eigen::Index i = 0; i < n; ++i) msk[std::size_t(i * r + c)] = s.is_anchor[std::size_t(i)];
+      for (Eigen::Index i = 0; i < n; ++i) msk[std::size_t(i * r + c)] = s.is_anchor[std::size_t(i)];
       Eigen::VectorXd inv = (m_diagA + s.D).cwiseInverse();
       mask(inv, s.is_anchor);
       inv_diag.col(c) = inv;
     }
-    if(strategy == Envelope_strategy::PCG_shifted_cholesky && !m_prec_ok) {
-      for(Envelope_solve_report* rep : reports) rep->success = false;
+    if (strategy == Envelope_strategy::PCG_shifted_cholesky && !m_prec_ok) {
+      for (Envelope_solve_report* rep : reports) rep->success = false;
       return fail;
     }
 
     // set-up: the coarse space (once), then each column's coarse factor, concurrently
     bool ok[2] = {true, true};
-    if(coarse[0] || coarse[1])
+    if (coarse[0] || coarse[1])
       build_two_level(); // a no-op after the first call
-    if(r == 2 && coarse[1])
+    if (r == 2 && coarse[1])
       ok[1] = m_two_level.prepare_workspace(1); // before the concurrent set-up: reads slot 0
     auto set_up = [&](int c) {
       const auto t0 = std::chrono::steady_clock::now();
-      if(c < r && coarse[c] && ok[c])
+      if (c < r && coarse[c] && ok[c])
         ok[c] = m_two_level.set_anchors(m_L, sys[std::size_t(c)]->is_anchor, sys[std::size_t(c)]->D, c);
-      if(c < r)
+      if (c < r)
         reports[std::size_t(c)]->setup_seconds =
           std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     };
-    run_concurrently(par && r == 2 && coarse[0] && coarse[1], [&] { set_up(0); }, [&] { set_up(1); });
-    if(!ok[0] || !ok[1]) { // a preconditioner could not be set up (cannot happen in practice)
-      if(setup_failed != nullptr) *setup_failed = true;
-      for(Envelope_solve_report* rep : reports) rep->success = false;
+    run_concurrently(
+      par && r == 2 && coarse[0] && coarse[1], [&] { set_up(0); }, [&] { set_up(1); });
+    if (!ok[0] || !ok[1]) { // a preconditioner could not be set up (cannot happen in practice)
+      if (setup_failed != nullptr) *setup_failed = true;
+      for (Envelope_solve_report* rep : reports) rep->success = false;
       return fail;
     }
 
@@ -527,21 +542,21 @@ private:
     auto apply_P = [&](const Row_block& R, Row_block& out, const std::vector<char>& active) {
       // the V-cycle only while a two-level column is still iterating
       const bool coarse_now[2] = {coarse[0] && active[0] != 0, r == 2 && coarse[1] && active[1] != 0};
-      if(coarse_now[0] || coarse_now[1])
+      if (coarse_now[0] || coarse_now[1])
         m_two_level.apply_block(R, out, apply_A_then, inv_diag, msk.data(), coarse_now);
-      else if(strategy == Envelope_strategy::PCG_shifted_cholesky) {
+      else if (strategy == Envelope_strategy::PCG_shifted_cholesky) {
         m_cholesky.solve(Eigen::MatrixXd(R), Zc); // R vanishes on Λ already
         out = Zc;
-        for(Eigen::Index i = 0; i < n; ++i)
-          for(Eigen::Index c = 0; c < r; ++c)
-            if(msk[std::size_t(i * r + c)]) out(i, c) = 0.;
+        for (Eigen::Index i = 0; i < n; ++i)
+          for (Eigen::Index c = 0; c < r; ++c)
+            if (msk[std::size_t(i * r + c)]) out(i, c) = 0.;
         return;
       } else {
         out.noalias() = inv_diag.cwiseProduct(R);
         return;
       }
-      for(Eigen::Index c = 0; c < r; ++c)
-        if(!coarse_now[c]) out.col(c) = inv_diag.col(c).cwiseProduct(R.col(c)); // Jacobi, or a zero column
+      for (Eigen::Index c = 0; c < r; ++c)
+        if (!coarse_now[c]) out.col(c) = inv_diag.col(c).cwiseProduct(R.col(c)); // Jacobi, or a zero column
     };
 
     // unknowns: x_c = g_c − g0_c on F, g0 = the initial guess, or the mean anchor value
@@ -549,11 +564,12 @@ private:
     Row_block G0, B;
     resize_on_huge_pages(G0, n, r);
     resize_on_huge_pages(B, n, r);
-    for(Eigen::Index c = 0; c < r; ++c) {
+    for (Eigen::Index c = 0; c < r; ++c) {
       const Envelope_system& s = *sys[std::size_t(c)];
       const Eigen::VectorXd* guess = guesses[std::size_t(c)];
       Eigen::VectorXd g0 = (guess != nullptr && guess->size() == n)
-                             ? *guess : Eigen::VectorXd::Constant(n, s.mean_anchor);
+        ? *guess
+        : Eigen::VectorXd::Constant(n, s.mean_anchor);
       mask(g0, s.is_anchor);
       G0.col(c) = g0;
       B.col(c) = s.b;
@@ -563,7 +579,7 @@ private:
     const Row_block rhs = B - r0;
     // relative tolerance with respect to the full right-hand side b, not rhs
     std::vector<double> bn(static_cast<std::size_t>(r), 0.), rn(bn), tol(bn);
-    for(Eigen::Index c = 0; c < r; ++c) {
+    for (Eigen::Index c = 0; c < r; ++c) {
       const std::size_t cc = std::size_t(c);
       bn[cc] = column_norm(B, c);
       rn[cc] = column_norm(rhs, c);
@@ -573,17 +589,17 @@ private:
     const Block_PCG_report rep = block_conjugate_gradient(apply_A, apply_P, rhs, x, tol,
                                                           m_options.max_iterations, par);
     const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_iter).count();
-    if constexpr(tracing_solves) {
-      for(std::size_t c = 0; c < std::size_t(r); ++c) {
+    if constexpr (tracing_solves) {
+      for (std::size_t c = 0; c < std::size_t(r); ++c) {
         const Eigen::VectorXd ritz = lanczos_ritz_values(rep.lanczos_alpha[c], rep.lanczos_beta[c]);
-        if(ritz.size() < 4) continue;
+        if (ritz.size() < 4) continue;
         trace_solves("ritz values of M^-1 A, column %zu (%s, %ld steps): %.4g %.4g %.4g %.4g ... %.4g; ratio %.3g\n",
                      c, coarse[c] ? "two-level" : "no coarse space", long(ritz.size()), ritz[0], ritz[1], ritz[2],
                      ritz[3], ritz[ritz.size() - 1], ritz[ritz.size() - 1] / ritz[0]);
       }
     }
     std::vector<Eigen::VectorXd> g(static_cast<std::size_t>(r));
-    for(Eigen::Index c = 0; c < r; ++c) {
+    for (Eigen::Index c = 0; c < r; ++c) {
       const std::size_t cc = std::size_t(c);
       Envelope_solve_report& report = *reports[cc];
       report.iterations = rep.column_iterations[cc];
@@ -591,8 +607,8 @@ private:
       report.success = rep.column_converged[cc] != 0;
       report.iteration_seconds = seconds;
       g[cc] = Eigen::VectorXd(G0.col(c)) + Eigen::VectorXd(x.col(c));
-      for(Eigen::Index i = 0; i < n; ++i)
-        if(sys[cc]->is_anchor[std::size_t(i)]) g[cc][i] = sys[cc]->fhat[i];
+      for (Eigen::Index i = 0; i < n; ++i)
+        if (sys[cc]->is_anchor[std::size_t(i)]) g[cc][i] = sys[cc]->fhat[i];
     }
     return g;
   }
@@ -609,22 +625,22 @@ private:
   // back to Direct).
   void build_two_level()
   {
-    if(m_two_level_tried)
+    if (m_two_level_tried)
       return;
     m_two_level_tried = true;
     const std::size_t n = std::size_t(m_L.rows());
     std::vector<std::size_t> adj_ptr(n + 1);
-    for(std::size_t i = 0; i <= n; ++i) adj_ptr[i] = i * m_k;
+    for (std::size_t i = 0; i <= n; ++i) adj_ptr[i] = i * m_k;
     const bool built = m_two_level.build(m_L, adj_ptr, m_neighbors, m_options,
                                          m_ordered_points.empty() ? nullptr : &m_ordered_points);
     // blocks of consecutive points are surface patches only in the Morton order
-    if(built && !m_ordered_points.empty() && m_options.smoother_block_size > 1)
+    if (built && !m_ordered_points.empty() && m_options.smoother_block_size > 1)
       m_two_level.build_block_smoother(m_L, csr(m_Lr), m_options.smoother_block_size);
   }
 
-  Locality_order m_order;     // internal order of the points (identity without points)
+  Locality_order m_order; // internal order of the points (identity without points)
   std::vector<Eigen::Vector3d> m_ordered_points; // PCG_two_level: coordinates, internal order
-  SpMat m_L, m_Aupper;  // in internal order
+  SpMat m_L, m_Aupper; // in internal order
   Sp_row_matrix m_Lr; // row-major L for the (parallel) products; Lᵀ: transposed_csr(m_L)
   Two_level_preconditioner m_two_level;
   std::vector<Neighbor_index> m_neighbors;
@@ -632,7 +648,7 @@ private:
   Envelope_solver_options m_options;
   Eigen::VectorXd m_diagA;
   double m_mean_diag = 1.;
-  Sparse_cholesky m_cholesky;        // preconditioner, or the Direct factorisation
+  Sparse_cholesky m_cholesky; // preconditioner, or the Direct factorisation
   Sparse_cholesky m_direct_cholesky; // Direct fallback of the iterative strategies
   bool m_prec_ok = false;
   bool m_direct_ready = false;

@@ -30,7 +30,7 @@ struct Plane_fit
 {
   Vec3 centroid = Vec3::Zero(); ///< relative to the point itself
   Vec3 normal = Vec3::UnitZ();
-  double residual = 0;          ///< mean squared distance of the points to the plane
+  double residual = 0; ///< mean squared distance of the points to the plane
 };
 
 inline Plane_fit fit_plane(const Local_points& cloud, const Neighborhood& nb, std::size_t i,

@@ -48,11 +48,11 @@ inline void advise_huge_pages(const void* p, std::size_t bytes)
 {
 #if defined(__linux__) && defined(MADV_HUGEPAGE)
   constexpr std::uintptr_t huge = std::uintptr_t(2) << 20;
-  if(p == nullptr || bytes < huge_page_min_bytes)
+  if (p == nullptr || bytes < huge_page_min_bytes)
     return;
   const std::uintptr_t begin = (reinterpret_cast<std::uintptr_t>(p) + huge - 1) & ~(huge - 1);
   const std::uintptr_t end = (reinterpret_cast<std::uintptr_t>(p) + bytes) & ~(huge - 1);
-  if(end > begin)
+  if (end > begin)
     (void)::madvise(reinterpret_cast<void*>(begin), std::size_t(end - begin), MADV_HUGEPAGE);
 #else
   (void)p;
@@ -64,7 +64,7 @@ inline void advise_huge_pages(const void* p, std::size_t bytes)
 template <class T>
 void assign_on_huge_pages(std::vector<T>& v, std::size_t n, const T& value = T())
 {
-  if(v.capacity() < n) {
+  if (v.capacity() < n) {
     std::vector<T>().swap(v);
     v.reserve(n);
     advise_huge_pages(v.data(), n * sizeof(T));
@@ -77,7 +77,7 @@ void assign_on_huge_pages(std::vector<T>& v, std::size_t n, const T& value = T()
 template <class Dense>
 void resize_on_huge_pages(Dense& M, Eigen::Index rows, Eigen::Index cols)
 {
-  if(M.rows() == rows && M.cols() == cols)
+  if (M.rows() == rows && M.cols() == cols)
     return;
   M.resize(rows, cols);
   advise_huge_pages(M.data(), std::size_t(M.size()) * sizeof(typename Dense::Scalar));

@@ -108,9 +108,11 @@ bool compute_voronoi_areas(const Local_points& cloud, const Neighborhood& nb,
                            Progress& progress)
 {
   A.assign(cloud.size(), 0.0);
-  return for_each_index_with_progress<ConcurrencyTag>(cloud.size(), [&](std::size_t i) {
-    A[i] = voronoi_area_at(cloud, nb, frames, i);
-  }, progress);
+  return for_each_index_with_progress<ConcurrencyTag>(
+    cloud.size(), [&](std::size_t i) {
+      A[i] = voronoi_area_at(cloud, nb, frames, i);
+    },
+    progress);
 }
 
 /// β of Eq. 17 at point i: the standard deviation of D over i and its neighbours.
@@ -133,7 +135,7 @@ inline double local_structure_deviation(const Neighborhood& nb, const std::vecto
 /// returns the largest s in [0, 1] for which every factor 1 + s c·φ_j stays >= 0
 /// (0 if the neighbourhood cannot carry the correction). Writes s c into `sc`.
 template <int M>
-double moment_correction(const std::vector<Eigen::Matrix<double, M, 1> >& phi,
+double moment_correction(const std::vector<Eigen::Matrix<double, M, 1>>& phi,
                          const std::vector<double>& w,
                          const Eigen::Matrix<double, M, 1>& target,
                          Eigen::Matrix<double, M, 1>& sc)
@@ -292,12 +294,12 @@ inline void laplacian_row_weights(const Local_points& cloud, const Neighborhood&
     // Eq. 4 without its factor 1 / (4 π α²), and relative to the nearest neighbour
     // (d2[0]): the moment correction cancels any factor common to the row, and these
     // would over- or underflow for extreme coordinate scales and far isolated points.
-    double wij = std::exp(-0.25 * ((d2[a] - d2[0]) / alpha));         // Eq. 4
+    double wij = std::exp(-0.25 * ((d2[a] - d2[0]) / alpha)); // Eq. 4
     if (!D.empty() && beta2 > 0) {
       const double dD = D[i] - D[j];
-      wij *= std::exp(-dD * dD / (2.0 * beta2));                      // Eq. 17
+      wij *= std::exp(-dD * dD / (2.0 * beta2)); // Eq. 17
     }
-    w[a] = wij * A[j];                                                // Eq. 8
+    w[a] = wij * A[j]; // Eq. 8
     t[a] = tangent_coordinates(frames[i], cloud.local[j] - cloud.local[i]);
   }
   correct_moments(t, w);
@@ -338,11 +340,13 @@ bool assemble_laplacian(const Local_points& cloud, const Neighborhood& nb,
   const std::size_t n = cloud.size(), k = nb.k;
   std::vector<double> weights;
   assign_on_huge_pages(weights, n * k, 0.0);
-  const bool ok = for_each_index_with_progress<ConcurrencyTag>(n, [&](std::size_t i) {
-    thread_local std::vector<double> w;
-    laplacian_row_weights(cloud, nb, frames, A, D, alpha, i, w, fw);
-    std::copy(w.begin(), w.end(), weights.begin() + i * k);
-  }, progress);
+  const bool ok = for_each_index_with_progress<ConcurrencyTag>(
+    n, [&](std::size_t i) {
+      thread_local std::vector<double> w;
+      laplacian_row_weights(cloud, nb, frames, A, D, alpha, i, w, fw);
+      std::copy(w.begin(), w.end(), weights.begin() + i * k);
+    },
+    progress);
   if (!ok)
     return false;
 

@@ -71,9 +71,11 @@ bool compute_principal_frames(const Local_points& cloud, const Neighborhood& nb,
                               std::vector<Local_frame>& frames, Progress& progress)
 {
   assign_on_huge_pages(frames, cloud.size(), Local_frame());
-  return for_each_index_with_progress<ConcurrencyTag>(cloud.size(), [&](std::size_t i) {
-    frames[i] = principal_frame(cloud, nb, i);
-  }, progress);
+  return for_each_index_with_progress<ConcurrencyTag>(
+    cloud.size(), [&](std::size_t i) {
+      frames[i] = principal_frame(cloud, nb, i);
+    },
+    progress);
 }
 
 /// Structure measure of point i (Section 4.1).
@@ -95,13 +97,13 @@ double structure_measure_voted(const Neighborhood& nb, const NormalOf& normal_of
   const Neighbor_index* nbr = nb.neighbors(i);
   const double* d2 = nb.squared_distances(i);
   for (std::size_t a = 0; a < nb.k; ++a) {
-    const double mu = std::exp(-(d2[a] / theta) / theta);            // Eq. 14
+    const double mu = std::exp(-(d2[a] / theta) / theta); // Eq. 14
     const Vec3& n = normal_of(nbr[a]);
-    T.noalias() += mu * (n * n.transpose());                         // Eq. 13
+    T.noalias() += mu * (n * n.transpose()); // Eq. 13
   }
   Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig(T, Eigen::EigenvaluesOnly); // Eq. 15
   const Vec3 l = eig.eigenvalues().cwiseMax(0.0); // ascending: l(2) = λ1
-  const double D = (l(1) + l(0)) / (2.0 * l(2));                     // Eq. 16, in [0, 1]
+  const double D = (l(1) + l(0)) / (2.0 * l(2)); // Eq. 16, in [0, 1]
   return std::isfinite(D) ? std::clamp(D, 0.0, 1.0) : 0.0;
 }
 
@@ -109,7 +111,8 @@ inline double structure_measure_at(const Local_points&, const Neighborhood& nb,
                                    const std::vector<Local_frame>& frames, std::size_t i,
                                    double theta)
 {
-  return structure_measure_voted(nb, [&](std::size_t j) -> const Vec3& { return frames[j].normal; }, i, theta);
+  return structure_measure_voted(
+    nb, [&](std::size_t j) -> const Vec3& { return frames[j].normal; }, i, theta);
 }
 
 /// The structure measure of every point voted with the given unit normals instead
@@ -121,7 +124,8 @@ std::vector<double> structure_measure_with_normals(const Neighborhood& nb, const
 {
   std::vector<double> D(normals.size(), 0.0);
   for_each_index<ConcurrencyTag>(0, normals.size(), [&](std::size_t i) {
-    D[i] = structure_measure_voted(nb, [&](std::size_t j) -> const Vec3& { return normals[j]; }, i, theta);
+    D[i] = structure_measure_voted(
+      nb, [&](std::size_t j) -> const Vec3& { return normals[j]; }, i, theta);
   });
   return D;
 }
@@ -132,9 +136,11 @@ bool compute_structure_measure_values(const Local_points& cloud, const Neighborh
                                       std::vector<double>& D, Progress& progress)
 {
   D.assign(cloud.size(), 0.0);
-  return for_each_index_with_progress<ConcurrencyTag>(cloud.size(), [&](std::size_t i) {
-    D[i] = structure_measure_at(cloud, nb, frames, i, theta);
-  }, progress);
+  return for_each_index_with_progress<ConcurrencyTag>(
+    cloud.size(), [&](std::size_t i) {
+      D[i] = structure_measure_at(cloud, nb, frames, i, theta);
+    },
+    progress);
 }
 
 /// Default θ of Eq. 14: twice the mean nearest-neighbour distance (the paper

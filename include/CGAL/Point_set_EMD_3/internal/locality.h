@@ -42,7 +42,6 @@ typedef std::uint32_t Neighbor_index;
 class Locality_order
 {
 public:
-
   Locality_order() = default;
 
   /// Sorts the points along a Morton curve of their bounding box (21 bits per axis);
@@ -50,16 +49,19 @@ public:
   explicit Locality_order(const std::vector<Eigen::Vector3d>& points)
   {
     const std::size_t n = points.size();
-    if(n < 2) return;
+    if (n < 2) return;
     Eigen::Vector3d lo = points[0], hi = points[0];
-    for(const Eigen::Vector3d& p : points) { lo = lo.cwiseMin(p); hi = hi.cwiseMax(p); }
+    for (const Eigen::Vector3d& p : points) {
+      lo = lo.cwiseMin(p);
+      hi = hi.cwiseMax(p);
+    }
     const double extent = (hi - lo).maxCoeff();
-    if(!(extent > 0.) || !std::isfinite(extent)) return;
+    if (!(extent > 0.) || !std::isfinite(extent)) return;
     const double scale = double((1u << 21) - 1) / extent;
     std::vector<std::pair<std::uint64_t, std::size_t>> keys(n);
-    for(std::size_t i = 0; i < n; ++i) {
+    for (std::size_t i = 0; i < n; ++i) {
       std::uint64_t key = 0;
-      for(int axis = 0; axis < 3; ++axis) {
+      for (int axis = 0; axis < 3; ++axis) {
         const double c = std::clamp((points[i][axis] - lo[axis]) * scale, 0., double((1u << 21) - 1));
         key |= spread_bits(std::uint64_t(c)) << axis;
       }
@@ -68,7 +70,7 @@ public:
     std::sort(keys.begin(), keys.end());
     m_old.resize(n);
     m_new.resize(n);
-    for(std::size_t i = 0; i < n; ++i) {
+    for (std::size_t i = 0; i < n; ++i) {
       m_old[i] = keys[i].second;
       m_new[keys[i].second] = i;
     }
@@ -86,13 +88,17 @@ public:
     // One named result for every return (NRVO): Eigen 3.4's SparseMatrix has no move
     // constructor, and a copy of L costs fresh memory (page faults) and a memcpy.
     SpMat B;
-    if(is_identity() || A.rows() != A.cols() || std::size_t(A.rows()) != m_old.size()) {
+    if (is_identity() || A.rows() != A.cols() || std::size_t(A.rows()) != m_old.size()) {
       B = A;
       return B;
     }
     SpMat Ac;
     const SpMat* a = &A;
-    if(!A.isCompressed()) { Ac = A; Ac.makeCompressed(); a = &Ac; }
+    if (!A.isCompressed()) {
+      Ac = A;
+      Ac.makeCompressed();
+      a = &Ac;
+    }
     const SpMat& Ar = *a;
     const Eigen::Index n = Ar.cols();
     const int* ptr = Ar.outerIndexPtr();
@@ -103,28 +109,28 @@ public:
     int* bidx = B.innerIndexPtr();
     double* bval = B.valuePtr();
     bptr[0] = 0;
-    for(Eigen::Index j = 0; j < n; ++j) {
+    for (Eigen::Index j = 0; j < n; ++j) {
       const std::size_t o = m_old[std::size_t(j)];
       bptr[j + 1] = bptr[j] + (ptr[o + 1] - ptr[o]);
     }
     // every column is written by one task into its own slots: deterministic
     auto columns = [&](Eigen::Index b, Eigen::Index e) {
       std::vector<std::pair<int, double>> column;
-      for(Eigen::Index j = b; j < e; ++j) {
+      for (Eigen::Index j = b; j < e; ++j) {
         const std::size_t o = m_old[std::size_t(j)];
         column.clear();
-        for(int p = ptr[o]; p < ptr[o + 1]; ++p)
+        for (int p = ptr[o]; p < ptr[o + 1]; ++p)
           column.emplace_back(int(m_new[std::size_t(idx[p])]), val[p]);
         std::sort(column.begin(), column.end(),
                   [](const std::pair<int, double>& x, const std::pair<int, double>& y) { return x.first < y.first; });
-        for(std::size_t t = 0; t < column.size(); ++t) {
+        for (std::size_t t = 0; t < column.size(); ++t) {
           bidx[bptr[j] + int(t)] = column[t].first;
           bval[bptr[j] + int(t)] = column[t].second;
         }
       }
     };
 #ifdef CGAL_LINKED_WITH_TBB
-    if(parallel && n >= 8192) {
+    if (parallel && n >= 8192) {
       tbb::parallel_for(tbb::blocked_range<Eigen::Index>(0, n, 4096),
                         [&](const tbb::blocked_range<Eigen::Index>& r) { columns(r.begin(), r.end()); });
       return B;
@@ -140,9 +146,9 @@ public:
   template <typename Matrix>
   Matrix rows_to_internal(const Matrix& X) const
   {
-    if(is_identity()) return X;
+    if (is_identity()) return X;
     Matrix Y(X.rows(), X.cols());
-    for(Eigen::Index i = 0; i < X.rows(); ++i) Y.row(i) = X.row(Eigen::Index(m_old[std::size_t(i)]));
+    for (Eigen::Index i = 0; i < X.rows(); ++i) Y.row(i) = X.row(Eigen::Index(m_old[std::size_t(i)]));
     return Y;
   }
 
@@ -150,30 +156,30 @@ public:
   template <typename Matrix>
   Matrix rows_to_external(const Matrix& X) const
   {
-    if(is_identity()) return X;
+    if (is_identity()) return X;
     Matrix Y(X.rows(), X.cols());
-    for(Eigen::Index i = 0; i < X.rows(); ++i) Y.row(Eigen::Index(m_old[std::size_t(i)])) = X.row(i);
+    for (Eigen::Index i = 0; i < X.rows(); ++i) Y.row(Eigen::Index(m_old[std::size_t(i)])) = X.row(i);
     return Y;
   }
 
   template <typename T>
   std::vector<T> values_to_internal(const std::vector<T>& v) const
   {
-    if(is_identity()) return v;
+    if (is_identity()) return v;
     std::vector<T> out(v.size());
-    for(std::size_t i = 0; i < v.size(); ++i) out[i] = v[m_old[i]];
+    for (std::size_t i = 0; i < v.size(); ++i) out[i] = v[m_old[i]];
     return out;
   }
 
   /// Flat neighbour lists (k per point, caller's indices) in internal order and indices.
   std::vector<Neighbor_index> neighbors_to_internal(const std::vector<Neighbor_index>& nb, std::size_t k) const
   {
-    if(is_identity() || k == 0) return nb;
+    if (is_identity() || k == 0) return nb;
     const std::size_t n = m_old.size();
     std::vector<Neighbor_index> out;
     assign_on_huge_pages(out, nb.size(), Neighbor_index(0));
-    for(std::size_t i = 0; i < n && (i + 1) * k <= nb.size(); ++i)
-      for(std::size_t t = 0; t < k; ++t) {
+    for (std::size_t i = 0; i < n && (i + 1) * k <= nb.size(); ++i)
+      for (std::size_t t = 0; t < k; ++t) {
         const std::size_t j = nb[m_old[i] * k + t];
         out[i * k + t] = Neighbor_index((j < n) ? m_new[j] : j);
       }

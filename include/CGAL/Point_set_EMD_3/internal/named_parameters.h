@@ -23,7 +23,9 @@ template <typename TagType, typename NamedParameters>
 double optional_positive_parameter(const NamedParameters& np, TagType tag, const char* name)
 {
   if constexpr (CGAL::parameters::is_default_parameter<NamedParameters, TagType>::value) {
-    (void)np; (void)tag; (void)name;
+    (void)np;
+    (void)tag;
+    (void)name;
     return 0.0;
   } else {
     const double value = double(CGAL::parameters::get_parameter(np, tag));

@@ -172,7 +172,10 @@ inline void orient_normals_by_spanning_tree(const Local_points& cloud, const Nei
   for (std::size_t i = 0; i < n; ++i)
     for (std::size_t t = 0; t < k; ++t) {
       const std::size_t j = nb.neighbors(i)[t];
-      if (j > i && j < n) { ++degree[i + 1]; ++degree[j + 1]; }
+      if (j > i && j < n) {
+        ++degree[i + 1];
+        ++degree[j + 1];
+      }
     }
   for (std::size_t i = 0; i < n; ++i)
     degree[i + 1] += degree[i];
@@ -183,7 +186,10 @@ inline void orient_normals_by_spanning_tree(const Local_points& cloud, const Nei
     for (std::size_t i = 0; i < n; ++i)
       for (std::size_t t = 0; t < k; ++t) {
         const std::size_t j = nb.neighbors(i)[t];
-        if (j > i && j < n) { adjacency[fill[i]++] = Index(j); adjacency[fill[j]++] = Index(i); }
+        if (j > i && j < n) {
+          adjacency[fill[i]++] = Index(j);
+          adjacency[fill[j]++] = Index(i);
+        }
       }
   }
 

@@ -28,11 +28,11 @@ namespace internal {
 /// Neighbourhoods, frames and scales of a point set.
 struct Local_geometry
 {
-  Local_points cloud;             ///< the distinct points (internal/coincident_points.h)
-  Coincident_points coincident;   ///< input points -> distinct points
+  Local_points cloud; ///< the distinct points (internal/coincident_points.h)
+  Coincident_points coincident; ///< input points -> distinct points
   Neighborhood neighborhood;
   std::vector<Local_frame> frames;
-  double spacing = 0;             ///< mean nearest-neighbour distance h
+  double spacing = 0; ///< mean nearest-neighbour distance h
   double neighborhood_radius = 0; ///< mean distance to the k-th neighbour
 
   std::size_t size() const { return cloud.size(); }

@@ -134,7 +134,7 @@ inline void check_point_set(const Local_points& cloud, unsigned int k)
 struct Neighborhood
 {
   std::size_t k = 0;
-  std::vector<Neighbor_index> index;   // n * k
+  std::vector<Neighbor_index> index; // n * k
   std::vector<double> squared_distance; // n * k
 
   std::size_t size() const { return k == 0 ? 0 : index.size() / k; }
@@ -171,19 +171,21 @@ bool compute_neighborhood(const Local_points& cloud, unsigned int k, Neighborhoo
   nb.k = k;
   assign_on_huge_pages(nb.index, n * k, Neighbor_index(0));
   assign_on_huge_pages(nb.squared_distance, n * k, 0.0);
-  return for_each_index_with_progress<ConcurrencyTag>(n, [&](std::size_t i) {
-    Search search(tree, pts[i], k + 1, 0, true, distance);
-    Neighbor_index* out = nb.index.data() + i * k;
-    double* d2 = nb.squared_distance.data() + i * k;
-    std::size_t m = 0;
-    for (auto it = search.begin(); it != search.end() && m < k; ++it) {
-      if (it->first == i)
-        continue; // the query point itself
-      out[m] = Neighbor_index(it->first);
-      d2[m] = it->second;
-      ++m;
-    }
-  }, progress);
+  return for_each_index_with_progress<ConcurrencyTag>(
+    n, [&](std::size_t i) {
+      Search search(tree, pts[i], k + 1, 0, true, distance);
+      Neighbor_index* out = nb.index.data() + i * k;
+      double* d2 = nb.squared_distance.data() + i * k;
+      std::size_t m = 0;
+      for (auto it = search.begin(); it != search.end() && m < k; ++it) {
+        if (it->first == i)
+          continue; // the query point itself
+        out[m] = Neighbor_index(it->first);
+        d2[m] = it->second;
+        ++m;
+      }
+    },
+    progress);
 }
 
 /// Mean distance to the nearest neighbour: the "mean spacing" h from which the

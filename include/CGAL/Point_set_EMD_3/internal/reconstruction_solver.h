@@ -88,8 +88,8 @@ struct Reconstruction_solver_options : Two_level_settings
 struct Reconstruction_solve_report
 {
   bool iterative = false;
-  int iterations = 0;           ///< largest PCG iteration count over the columns
-  double relative_residual = 0.;///< largest relative residual over the columns (PCG)
+  int iterations = 0; ///< largest PCG iteration count over the columns
+  double relative_residual = 0.; ///< largest relative residual over the columns (PCG)
   bool success = false;
 };
 
@@ -107,12 +107,11 @@ struct Reconstruction_solve_report
 class Reconstruction_solver
 {
 public:
-
   Reconstruction_solver(const SpMat& L, double tau,
                         Cholesky_ordering ordering = Cholesky_ordering::Automatic)
     : m_Lt(L.transpose()), m_tau2(tau * tau), m_cholesky(ordering)
   {
-    if(L.rows() != L.cols())
+    if (L.rows() != L.cols())
       throw std::invalid_argument("Reconstruction_solver: L must be square");
     m_options.ordering = ordering;
     m_Lt.makeCompressed();
@@ -128,16 +127,16 @@ public:
                         const std::vector<Eigen::Vector3d>* points = nullptr)
     : m_tau2(tau * tau), m_mode(mode), m_options(options), m_cholesky(options.ordering)
   {
-    if(L.rows() != L.cols())
+    if (L.rows() != L.cols())
       throw std::invalid_argument("Reconstruction_solver: L must be square");
-    if(points != nullptr && Eigen::Index(points->size()) == L.rows()) {
+    if (points != nullptr && Eigen::Index(points->size()) == L.rows()) {
       m_order = Locality_order(*points);
       m_points = m_order.values_to_internal(*points);
     }
     SpMat Li = m_order.permute_matrix(L, options.parallel);
     Li.makeCompressed();
     transpose_matrix(Li, m_Lt);
-    if(mode == Reconstruction_mode::Factorized)
+    if (mode == Reconstruction_mode::Factorized)
       factorize();
     else {
       m_L.swap(Li);
@@ -152,7 +151,7 @@ public:
 
   Eigen::MatrixXd solve(const Eigen::MatrixXd& rhs, const Eigen::MatrixXd* initial_guess) const
   {
-    if(m_mode == Reconstruction_mode::Iterative)
+    if (m_mode == Reconstruction_mode::Iterative)
       return solve_iterative(rhs, m_options.tolerance, initial_guess);
     return solve_factorized(rhs);
   }
@@ -160,7 +159,7 @@ public:
   /// (LᵀL + τ² I) U = B.
   Eigen::MatrixXd solve_normal(const Eigen::MatrixXd& B) const
   {
-    if(m_mode == Reconstruction_mode::Iterative)
+    if (m_mode == Reconstruction_mode::Iterative)
       return solve_normal_iterative(B, m_options.tolerance, nullptr);
     return solve_normal_factorized(B);
   }
@@ -169,7 +168,7 @@ public:
   Eigen::MatrixXd solve_iterative(const Eigen::MatrixXd& rhs, double tolerance,
                                   const Eigen::MatrixXd* initial_guess = nullptr) const
   {
-    if(!setup_iterative_lazily() || rhs.rows() != m_Lt.cols()) {
+    if (!setup_iterative_lazily() || rhs.rows() != m_Lt.cols()) {
       m_report = Reconstruction_solve_report();
       return Eigen::MatrixXd();
     }
@@ -181,7 +180,7 @@ public:
   Eigen::MatrixXd solve_normal_iterative(const Eigen::MatrixXd& B, double tolerance,
                                          const Eigen::MatrixXd* initial_guess = nullptr) const
   {
-    if(!setup_iterative_lazily() || B.rows() != m_Lt.cols()) {
+    if (!setup_iterative_lazily() || B.rows() != m_Lt.cols()) {
       m_report = Reconstruction_solve_report();
       return Eigen::MatrixXd();
     }
@@ -191,7 +190,7 @@ public:
   /// Exact solve whatever the mode (factorises on first use).
   Eigen::MatrixXd solve_factorized(const Eigen::MatrixXd& rhs) const
   {
-    if(rhs.rows() != m_Lt.cols()) {
+    if (rhs.rows() != m_Lt.cols()) {
       m_report = Reconstruction_solve_report();
       return Eigen::MatrixXd();
     }
@@ -201,7 +200,7 @@ public:
 
   Eigen::MatrixXd solve_normal_factorized(const Eigen::MatrixXd& B) const
   {
-    if(B.rows() != m_Lt.cols()) {
+    if (B.rows() != m_Lt.cols()) {
       m_report = Reconstruction_solve_report();
       return Eigen::MatrixXd();
     }
@@ -211,7 +210,7 @@ public:
   /// Makes the factorisation of LᵀL + τ² I now (no-op if done); false on failure.
   bool factorize() const
   {
-    if(m_factorization_tried) return m_cholesky.factorized();
+    if (m_factorization_tried) return m_cholesky.factorized();
     m_factorization_tried = true;
     SpMat Lc = m_Lt.transpose();
     SpMat I(Lc.rows(), Lc.cols());
@@ -232,7 +231,7 @@ public:
   /// was set up (or, once made, the factorisation's status).
   Eigen::ComputationInfo info() const
   {
-    if(m_mode == Reconstruction_mode::Iterative && !m_factorization_tried)
+    if (m_mode == Reconstruction_mode::Iterative && !m_factorization_tried)
       return (m_iterative_set_up && m_iterative_ok) ? Eigen::Success : Eigen::NumericalIssue;
     return m_cholesky.info();
   }
@@ -252,7 +251,7 @@ private:
   Eigen::MatrixXd solve_normal_factorized_internal(const Eigen::MatrixXd& B) const
   {
     m_report = Reconstruction_solve_report();
-    if(!factorize()) return Eigen::MatrixXd();
+    if (!factorize()) return Eigen::MatrixXd();
     Eigen::MatrixXd X = m_cholesky.solve(B);
     m_report.success = X.size() > 0;
     return X;
@@ -263,7 +262,7 @@ private:
                                               const Eigen::MatrixXd* initial_guess) const
   {
     Eigen::MatrixXd guess;
-    if(initial_guess != nullptr && initial_guess->rows() == B.rows() && initial_guess->cols() == B.cols())
+    if (initial_guess != nullptr && initial_guess->rows() == B.rows() && initial_guess->cols() == B.cols())
       guess = m_order.rows_to_internal(*initial_guess);
     const Eigen::MatrixXd U = solve_block(B, tolerance, guess.size() ? &guess : nullptr);
     return U.size() ? m_order.rows_to_external(U) : U;
@@ -271,7 +270,7 @@ private:
 
   bool setup_iterative_lazily() const
   {
-    if(!m_iterative_set_up) {
+    if (!m_iterative_set_up) {
       transpose_matrix(m_Lt, m_L); // compressed
       setup_iterative();
     }
@@ -285,17 +284,17 @@ private:
     const SpMat& L = m_L;
     const Eigen::Index n = L.rows();
     m_diag = Eigen::VectorXd::Zero(n); // diag(LᵀL) + τ²
-    for(Eigen::Index j = 0; j < n; ++j)
-      for(SpMat::InnerIterator it(L, j); it; ++it) m_diag[j] += it.value() * it.value();
+    for (Eigen::Index j = 0; j < n; ++j)
+      for (SpMat::InnerIterator it(L, j); it; ++it) m_diag[j] += it.value() * it.value();
     const double mean_diag = (n > 0) ? m_diag.mean() : 0.;
     m_diag.array() += m_tau2;
     m_shift = Eigen::VectorXd::Constant(n, m_tau2);
     m_iterative_set_up = true;
     auto above = [&](double threshold) { return threshold > 0. && m_tau2 >= threshold * mean_diag; };
     m_jacobi = above(m_options.jacobi_threshold);
-    if(!m_jacobi && above(m_options.block_jacobi_threshold))
+    if (!m_jacobi && above(m_options.block_jacobi_threshold))
       m_jacobi = !build_block_jacobi(); // point Jacobi without patches (or if a block fails)
-    if(m_jacobi || m_block_jacobi) {
+    if (m_jacobi || m_block_jacobi) {
       m_iterative_ok = true;
       return;
     }
@@ -303,16 +302,16 @@ private:
     std::vector<std::size_t> ptr(std::size_t(n) + 1, 0);
     std::vector<Neighbor_index> adj;
     adj.reserve(std::size_t(m_Lt.nonZeros()));
-    for(Eigen::Index i = 0; i < n; ++i) {
-      for(SpMat::InnerIterator it(m_Lt, i); it; ++it) // column i of Lᵀ: row i of L
-        if(it.row() != i) adj.push_back(Neighbor_index(it.row()));
+    for (Eigen::Index i = 0; i < n; ++i) {
+      for (SpMat::InnerIterator it(m_Lt, i); it; ++it) // column i of Lᵀ: row i of L
+        if (it.row() != i) adj.push_back(Neighbor_index(it.row()));
       ptr[std::size_t(i) + 1] = adj.size();
     }
     m_two_level.reset(new Two_level_preconditioner());
     m_iterative_ok = m_two_level->build(L, ptr, adj, m_options, m_points.empty() ? nullptr : &m_points) &&
-                     m_two_level->set_shift(m_tau2);
+      m_two_level->set_shift(m_tau2);
     // blocks of consecutive points are surface patches only in the Morton order
-    if(m_iterative_ok && !m_points.empty() && m_options.smoother_block_size > 1)
+    if (m_iterative_ok && !m_points.empty() && m_options.smoother_block_size > 1)
       m_two_level->build_block_smoother(L, transposed_csr(m_Lt), m_options.smoother_block_size, m_tau2);
   }
 
@@ -321,9 +320,9 @@ private:
   bool build_block_jacobi() const
   {
     m_block_jacobi = false;
-    if(m_points.empty() || m_options.smoother_block_size <= 1) return false;
-    if(!m_blocks.build(m_L, transposed_csr(m_Lt).ptr, transposed_csr(m_Lt).idx, transposed_csr(m_Lt).val,
-                       m_options.smoother_block_size, m_options.parallel, m_tau2)) {
+    if (m_points.empty() || m_options.smoother_block_size <= 1) return false;
+    if (!m_blocks.build(m_L, transposed_csr(m_Lt).ptr, transposed_csr(m_Lt).idx, transposed_csr(m_Lt).val,
+                        m_options.smoother_block_size, m_options.parallel, m_tau2)) {
       m_blocks = Block_jacobi_smoother();
       return false;
     }
@@ -345,16 +344,16 @@ private:
     };
     const Eigen::VectorXd inv_diag = m_diag.cwiseInverse();
     auto apply_P = [&](const Row_block& r, Row_block& out, const std::vector<char>&) {
-      if(m_jacobi)
+      if (m_jacobi)
         out.noalias() = inv_diag.asDiagonal() * r;
-      else if(m_block_jacobi) {
+      else if (m_block_jacobi) {
         out.resize(r.rows(), r.cols());
         m_blocks.apply_base(r, out, 1., false);
       } else
         m_two_level->apply(r, out, apply_A, inv_diag, nullptr);
     };
     Row_block X;
-    if(initial_guess != nullptr && initial_guess->rows() == n && initial_guess->cols() == B.cols())
+    if (initial_guess != nullptr && initial_guess->rows() == n && initial_guess->cols() == B.cols())
       X = *initial_guess;
     else
       X = Row_block::Zero(n, B.cols());
@@ -365,7 +364,7 @@ private:
     m_report.iterations = rep.iterations;
     m_report.relative_residual = rep.relative_residual;
     m_report.success = rep.converged;
-    if(!rep.converged && m_options.factorized_fallback) {
+    if (!rep.converged && m_options.factorized_fallback) {
       const int its = rep.iterations;
       Eigen::MatrixXd U = solve_normal_factorized_internal(Eigen::MatrixXd(B));
       m_report.iterations = its;
@@ -374,16 +373,16 @@ private:
     return Eigen::MatrixXd(X);
   }
 
-  Locality_order m_order;                 // internal order (identity without points)
-  std::vector<Eigen::Vector3d> m_points;  // in internal order, for the coarse space
-  SpMat m_Lt;                             // in internal order
+  Locality_order m_order; // internal order (identity without points)
+  std::vector<Eigen::Vector3d> m_points; // in internal order, for the coarse space
+  SpMat m_Lt; // in internal order
   double m_tau2 = 0.;
   Reconstruction_mode m_mode = Reconstruction_mode::Factorized;
   Reconstruction_solver_options m_options;
   mutable Sparse_cholesky m_cholesky;
   mutable bool m_factorization_tried = false;
   // iterative path
-  mutable SpMat m_L;                      // L in internal order (iterative path)
+  mutable SpMat m_L; // L in internal order (iterative path)
   mutable Eigen::VectorXd m_diag, m_shift;
   mutable std::unique_ptr<Two_level_preconditioner> m_two_level;
   mutable bool m_iterative_set_up = false, m_iterative_ok = false, m_jacobi = false, m_block_jacobi = false;

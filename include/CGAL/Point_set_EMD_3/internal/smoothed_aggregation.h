@@ -31,7 +31,7 @@ inline SpMat tentative_constant_prolongation(const std::vector<int>& agg, int nc
   const Eigen::Index n = Eigen::Index(agg.size());
   std::vector<Eigen::Triplet<double, int>> T;
   T.reserve(std::size_t(n));
-  for(Eigen::Index i = 0; i < n; ++i) T.emplace_back(int(i), agg[std::size_t(i)], 1.);
+  for (Eigen::Index i = 0; i < n; ++i) T.emplace_back(int(i), agg[std::size_t(i)], 1.);
   SpMat P(n, nc);
   P.setFromTriplets(T.begin(), T.end());
   return P;
@@ -44,28 +44,28 @@ inline SpMat tentative_linear_prolongation(const std::vector<int>& agg, int nc,
 {
   const std::size_t n = agg.size();
   std::vector<std::vector<std::size_t>> members(static_cast<std::size_t>(nc));
-  for(std::size_t i = 0; i < n; ++i) members[std::size_t(agg[i])].push_back(i);
+  for (std::size_t i = 0; i < n; ++i) members[std::size_t(agg[i])].push_back(i);
   std::vector<Eigen::Triplet<double, int>> T;
   T.reserve(3 * n);
   int col = 0;
-  for(const std::vector<std::size_t>& mem : members) {
-    for(std::size_t i : mem) T.emplace_back(int(i), col, 1.);
+  for (const std::vector<std::size_t>& mem : members) {
+    for (std::size_t i : mem) T.emplace_back(int(i), col, 1.);
     ++col;
-    if(mem.size() < 4) continue;
+    if (mem.size() < 4) continue;
     Eigen::Vector3d c = Eigen::Vector3d::Zero();
-    for(std::size_t i : mem) c += points[i];
+    for (std::size_t i : mem) c += points[i];
     c /= double(mem.size());
     Eigen::Matrix3d C = Eigen::Matrix3d::Zero();
-    for(std::size_t i : mem) C += (points[i] - c) * (points[i] - c).transpose();
+    for (std::size_t i : mem) C += (points[i] - c) * (points[i] - c).transpose();
     Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig(C);
-    if(eig.info() != Eigen::Success || !(eig.eigenvalues()[1] > 1e-6 * eig.eigenvalues()[2]))
+    if (eig.info() != Eigen::Success || !(eig.eigenvalues()[1] > 1e-6 * eig.eigenvalues()[2]))
       continue;
-    for(int axis = 2; axis >= 1; --axis) {
+    for (int axis = 2; axis >= 1; --axis) {
       const Eigen::Vector3d e = eig.eigenvectors().col(axis);
       double umax = 0.;
-      for(std::size_t i : mem) umax = std::max(umax, std::abs((points[i] - c).dot(e)));
-      if(!(umax > 0.)) continue;
-      for(std::size_t i : mem) T.emplace_back(int(i), col, (points[i] - c).dot(e) / umax);
+      for (std::size_t i : mem) umax = std::max(umax, std::abs((points[i] - c).dot(e)));
+      if (!(umax > 0.)) continue;
+      for (std::size_t i : mem) T.emplace_back(int(i), col, (points[i] - c).dot(e) / umax);
       ++col;
     }
   }
@@ -87,21 +87,24 @@ inline SpMat smoothed_aggregation_prolongation(const SpMat& L, const std::vector
   std::vector<int> agg(std::size_t(n), -1);
   int nc = 0;
   std::vector<std::size_t> front, next;
-  for(Eigen::Index i = 0; i < n; ++i) {
-    if(agg[std::size_t(i)] >= 0) continue;
+  for (Eigen::Index i = 0; i < n; ++i) {
+    if (agg[std::size_t(i)] >= 0) continue;
     bool free_nb = true; // a seed only if none of its neighbours is aggregated
-    if(round_aggregates)
-      for(std::size_t t = adj_ptr[std::size_t(i)]; t < adj_ptr[std::size_t(i) + 1] && free_nb; ++t)
+    if (round_aggregates)
+      for (std::size_t t = adj_ptr[std::size_t(i)]; t < adj_ptr[std::size_t(i) + 1] && free_nb; ++t)
         free_nb = agg[adj[t]] < 0;
-    if(!free_nb) continue;
+    if (!free_nb) continue;
     agg[std::size_t(i)] = nc;
     front.assign(1, std::size_t(i));
-    for(int h = 0; h < coarsening_hops; ++h) {
+    for (int h = 0; h < coarsening_hops; ++h) {
       next.clear();
-      for(std::size_t p : front)
-        for(std::size_t t = adj_ptr[p]; t < adj_ptr[p + 1]; ++t) {
+      for (std::size_t p : front)
+        for (std::size_t t = adj_ptr[p]; t < adj_ptr[p + 1]; ++t) {
           const std::size_t q = adj[t];
-          if(agg[q] < 0) { agg[q] = nc; next.push_back(q); }
+          if (agg[q] < 0) {
+            agg[q] = nc;
+            next.push_back(q);
+          }
         }
       front.swap(next);
     }
@@ -109,37 +112,41 @@ inline SpMat smoothed_aggregation_prolongation(const SpMat& L, const std::vector
   }
   // leftovers: join the aggregate of an aggregated neighbour (repeat until done)
   bool changed = true;
-  while(changed) {
+  while (changed) {
     changed = false;
-    for(Eigen::Index i = 0; i < n; ++i) {
-      if(agg[std::size_t(i)] >= 0) continue;
-      for(std::size_t t = adj_ptr[std::size_t(i)]; t < adj_ptr[std::size_t(i) + 1]; ++t) {
+    for (Eigen::Index i = 0; i < n; ++i) {
+      if (agg[std::size_t(i)] >= 0) continue;
+      for (std::size_t t = adj_ptr[std::size_t(i)]; t < adj_ptr[std::size_t(i) + 1]; ++t) {
         const int a = agg[adj[t]];
-        if(a >= 0) { agg[std::size_t(i)] = a; changed = true; break; }
+        if (a >= 0) {
+          agg[std::size_t(i)] = a;
+          changed = true;
+          break;
+        }
       }
     }
   }
-  for(Eigen::Index i = 0; i < n; ++i)
-    if(agg[std::size_t(i)] < 0) agg[std::size_t(i)] = nc++; // isolated points
+  for (Eigen::Index i = 0; i < n; ++i)
+    if (agg[std::size_t(i)] < 0) agg[std::size_t(i)] = nc++; // isolated points
   SpMat P = (points != nullptr) ? tentative_linear_prolongation(agg, nc, *points)
                                 : tentative_constant_prolongation(agg, nc);
   // smoother S = I + ω D⁻¹ L, D = |diag L|
   SpMat S = L;
   Eigen::VectorXd dinv = Eigen::VectorXd::Zero(n);
-  for(Eigen::Index j = 0; j < n; ++j)
-    for(SpMat::InnerIterator it(L, j); it; ++it)
-      if(it.row() == j) dinv[j] = (it.value() != 0.) ? 1. / std::abs(it.value()) : 0.;
+  for (Eigen::Index j = 0; j < n; ++j)
+    for (SpMat::InnerIterator it(L, j); it; ++it)
+      if (it.row() == j) dinv[j] = (it.value() != 0.) ? 1. / std::abs(it.value()) : 0.;
   const double omega = 2. / 3.;
-  for(Eigen::Index j = 0; j < n; ++j)
-    for(SpMat::InnerIterator it(S, j); it; ++it) {
+  for (Eigen::Index j = 0; j < n; ++j)
+    for (SpMat::InnerIterator it(S, j); it; ++it) {
       it.valueRef() *= omega * dinv[it.row()];
-      if(it.row() == j) it.valueRef() += 1.;
+      if (it.row() == j) it.valueRef() += 1.;
     }
   // Eigen's pruned(reference) drops |v| <= reference * 1e-12, so this drops only
   // |v| <= 1e-15 (cancellations). Dropping real tails (|v| <= 1e-2 / 3e-2 of entries
   // of at most 1) was measured at 16805 points: 2 % / 30 % more PCG iterations for
   // 8 % / 21 % fewer coarse factorisation flops, no gain.
-  for(int p = 0; p < prolongation_smoothing; ++p)
+  for (int p = 0; p < prolongation_smoothing; ++p)
     P = SpMat(S * P).pruned(1e-3);
   P.makeCompressed();
   return P;

@@ -56,8 +56,8 @@ public:
   bool assign(const cholmod_factor& L)
   {
     clear();
-    if(!L.is_super || !L.is_ll || L.xtype != CHOLMOD_REAL || L.dtype != CHOLMOD_DOUBLE ||
-       L.itype != CHOLMOD_INT || L.x == nullptr || L.Perm == nullptr)
+    if (!L.is_super || !L.is_ll || L.xtype != CHOLMOD_REAL || L.dtype != CHOLMOD_DOUBLE ||
+        L.itype != CHOLMOD_INT || L.x == nullptr || L.Perm == nullptr)
       return false;
     const std::size_t nsuper = L.nsuper, n = L.n;
     const int* super = static_cast<const int*>(L.super);
@@ -73,9 +73,9 @@ public:
     m_perm.assign(perm, perm + n);
     m_values.resize(std::size_t(m_px.back()));
     std::size_t widest = 0;
-    for(std::size_t s = 0; s < nsuper; ++s)
+    for (std::size_t s = 0; s < nsuper; ++s)
       widest = std::max(widest, std::size_t(m_pi[s + 1] - m_pi[s]));
-    for(std::size_t k = 0; k < m_values.size(); ++k)
+    for (std::size_t k = 0; k < m_values.size(); ++k)
       m_values[k] = static_cast<float>(x[k]);
     m_y.resize(n);
     m_w.resize(widest);
@@ -84,7 +84,11 @@ public:
 
   void clear()
   {
-    m_super.clear(); m_pi.clear(); m_px.clear(); m_rows.clear(); m_perm.clear();
+    m_super.clear();
+    m_pi.clear();
+    m_px.clear();
+    m_rows.clear();
+    m_perm.clear();
     m_values.clear();
   }
 
@@ -97,14 +101,14 @@ public:
     CGAL_precondition(!empty());
     const std::size_t n = m_perm.size();
     double* y = m_y.data();
-    for(std::size_t k = 0; k < n; ++k) y[k] = b[m_perm[k]];
-#ifdef CGAL_POINT_SET_EMD_3_CPU_DISPATCH
-    if(has_avx2_fma())
+    for (std::size_t k = 0; k < n; ++k) y[k] = b[m_perm[k]];
+#  ifdef CGAL_POINT_SET_EMD_3_CPU_DISPATCH
+    if (has_avx2_fma())
       substitutions_avx2(y);
     else
-#endif
+#  endif
       substitutions(y);
-    for(std::size_t k = 0; k < n; ++k) x[m_perm[k]] = y[k];
+    for (std::size_t k = 0; k < n; ++k) x[m_perm[k]] = y[k];
   }
 
 private:
@@ -114,28 +118,28 @@ private:
     backward_substitution(y);
   }
 
-#ifdef CGAL_POINT_SET_EMD_3_CPU_DISPATCH
+#  ifdef CGAL_POINT_SET_EMD_3_CPU_DISPATCH
   // substitutions() in its AVX2 + FMA build (cpu_dispatch.h)
   CGAL_POINT_SET_EMD_3_TARGET_AVX2_FMA void substitutions_avx2(double* y) const { substitutions(y); }
-#endif
+#  endif
 
   // L̃ y' = y.  Supernode s: columns [super[s], super[s+1]), its rows m_rows[pi[s] ..
   // pi[s+1]) (the first ones are its columns), values column-major from px[s].
   CGAL_POINT_SET_EMD_3_KERNEL_BODY void forward_substitution(double* y) const
   {
     double* w = m_w.data();
-    for(std::size_t s = 0; s + 1 < m_super.size(); ++s) {
+    for (std::size_t s = 0; s + 1 < m_super.size(); ++s) {
       const int ncol = m_super[s + 1] - m_super[s], nrow = m_pi[s + 1] - m_pi[s];
       const int* rows = m_rows.data() + m_pi[s];
       const float* X = m_values.data() + m_px[s];
-      for(int i = 0; i < nrow; ++i) w[i] = y[rows[i]];
-      for(int j = 0; j < ncol; ++j) {
+      for (int i = 0; i < nrow; ++i) w[i] = y[rows[i]];
+      for (int j = 0; j < ncol; ++j) {
         const float* col = X + std::size_t(j) * std::size_t(nrow);
         const double xj = w[j] / double(col[j]);
         w[j] = xj;
-        for(int i = j + 1; i < nrow; ++i) w[i] -= double(col[i]) * xj;
+        for (int i = j + 1; i < nrow; ++i) w[i] -= double(col[i]) * xj;
       }
-      for(int i = 0; i < nrow; ++i) y[rows[i]] = w[i];
+      for (int i = 0; i < nrow; ++i) y[rows[i]] = w[i];
     }
   }
 
@@ -143,16 +147,16 @@ private:
   CGAL_POINT_SET_EMD_3_KERNEL_BODY void backward_substitution(double* y) const
   {
     double* w = m_w.data();
-    for(std::size_t s = m_super.size() - 1; s-- > 0;) {
+    for (std::size_t s = m_super.size() - 1; s-- > 0;) {
       const int ncol = m_super[s + 1] - m_super[s], nrow = m_pi[s + 1] - m_pi[s];
       const int* rows = m_rows.data() + m_pi[s];
       const float* X = m_values.data() + m_px[s];
-      for(int i = 0; i < nrow; ++i) w[i] = y[rows[i]];
-      for(int j = ncol - 1; j >= 0; --j) {
+      for (int i = 0; i < nrow; ++i) w[i] = y[rows[i]];
+      for (int j = ncol - 1; j >= 0; --j) {
         const float* col = X + std::size_t(j) * std::size_t(nrow);
         w[j] = (w[j] - dot(col, w, j + 1, nrow)) / double(col[j]);
       }
-      for(int j = 0; j < ncol; ++j) y[rows[j]] = w[j];
+      for (int j = 0; j < ncol; ++j) y[rows[j]] = w[j];
     }
   }
 
@@ -162,13 +166,13 @@ private:
   {
     double s0 = 0., s1 = 0., s2 = 0., s3 = 0.;
     int i = b;
-    for(; i + 4 <= e; i += 4) {
+    for (; i + 4 <= e; i += 4) {
       s0 += double(col[i]) * w[i];
       s1 += double(col[i + 1]) * w[i + 1];
       s2 += double(col[i + 2]) * w[i + 2];
       s3 += double(col[i + 3]) * w[i + 3];
     }
-    for(; i < e; ++i) s0 += double(col[i]) * w[i];
+    for (; i < e; ++i) s0 += double(col[i]) * w[i];
     return (s0 + s1) + (s2 + s3);
   }
 
@@ -182,9 +186,9 @@ private:
 enum class Cholesky_ordering
 {
   Automatic, ///< the backend's default (CHOLMOD: AMD, then METIS if AMD fills a lot)
-  AMD,       ///< approximate minimum degree
-  METIS,     ///< METIS nested dissection (CHOLMOD only; AMD in the Eigen fallback)
-  NESDIS     ///< CHOLMOD's own nested dissection (CHOLMOD only; AMD in the fallback)
+  AMD, ///< approximate minimum degree
+  METIS, ///< METIS nested dissection (CHOLMOD only; AMD in the Eigen fallback)
+  NESDIS ///< CHOLMOD's own nested dissection (CHOLMOD only; AMD in the fallback)
 };
 
 /// Cholesky factorisation of a sparse symmetric positive definite matrix.
@@ -210,18 +214,28 @@ public:
     m_common.reset(new cholmod_common);
     cholmod_start(m_common.get());
     cholmod_common& c = *m_common;
-    c.print = 0;              // errors are reported through info()
+    c.print = 0; // errors are reported through info()
     c.error_handler = nullptr;
     c.supernodal = CHOLMOD_SUPERNODAL;
     c.final_ll = 1;
-    switch(ordering) {
-      case Cholesky_ordering::Automatic: break;
-      case Cholesky_ordering::AMD:
-        c.nmethods = 1; c.method[0].ordering = CHOLMOD_AMD; c.postorder = 1; break;
-      case Cholesky_ordering::METIS:
-        c.nmethods = 1; c.method[0].ordering = CHOLMOD_METIS; c.postorder = 1; break;
-      case Cholesky_ordering::NESDIS:
-        c.nmethods = 1; c.method[0].ordering = CHOLMOD_NESDIS; c.postorder = 1; break;
+    switch (ordering) {
+    case Cholesky_ordering::Automatic:
+      break;
+    case Cholesky_ordering::AMD:
+      c.nmethods = 1;
+      c.method[0].ordering = CHOLMOD_AMD;
+      c.postorder = 1;
+      break;
+    case Cholesky_ordering::METIS:
+      c.nmethods = 1;
+      c.method[0].ordering = CHOLMOD_METIS;
+      c.postorder = 1;
+      break;
+    case Cholesky_ordering::NESDIS:
+      c.nmethods = 1;
+      c.method[0].ordering = CHOLMOD_NESDIS;
+      c.postorder = 1;
+      break;
     }
 #endif
   }
@@ -234,7 +248,10 @@ public:
   Sparse_cholesky(Sparse_cholesky&& other) noexcept { swap(other); }
   Sparse_cholesky& operator=(Sparse_cholesky&& other) noexcept
   {
-    if(this != &other) { release(); swap(other); }
+    if (this != &other) {
+      release();
+      swap(other);
+    }
     return *this;
   }
 
@@ -247,10 +264,10 @@ public:
   {
     m_single_precision = on;
 #ifdef CGAL_POINT_SET_EMD_3_USE_CHOLMOD
-    if(!on) {
+    if (!on) {
       m_single.clear();
       // the double-precision values were released: factorize() again before solving
-      if(m_double_released) m_factorized = false;
+      if (m_double_released) m_factorized = false;
     }
 #endif
   }
@@ -280,21 +297,21 @@ public:
   {
     m_info = Eigen::InvalidInput;
     m_analyzed = m_factorized = false; // a failed analysis leaves nothing to factorise
-    if(A.rows() != A.cols())
+    if (A.rows() != A.cols())
       return false;
     m_n = A.rows();
 #ifdef CGAL_POINT_SET_EMD_3_USE_CHOLMOD
     free_factor();
     cholmod_sparse view = make_view(A);
     m_factor = cholmod_analyze(&view, m_common.get());
-    if(m_factor == nullptr || m_common->status < CHOLMOD_OK) {
+    if (m_factor == nullptr || m_common->status < CHOLMOD_OK) {
       free_factor();
       return false;
     }
 #else
     m_ldlt.reset(new Eigen::SimplicialLDLT<SpMat, Eigen::Upper, Eigen::AMDOrdering<int>>());
     m_ldlt->analyzePattern(A);
-    if(m_ldlt->info() != Eigen::Success)
+    if (m_ldlt->info() != Eigen::Success)
       return false;
 #endif
     m_analyzed = true;
@@ -308,14 +325,14 @@ public:
   /// is analysed again.
   bool copy_analysis(const Sparse_cholesky& other, const SpMat& pattern)
   {
-    if(!other.m_analyzed)
+    if (!other.m_analyzed)
       return false;
     *this = Sparse_cholesky(other.m_ordering);
     m_single_precision = other.m_single_precision;
 #ifdef CGAL_POINT_SET_EMD_3_USE_CHOLMOD
     (void)pattern; // the copy carries the analysis
     m_factor = cholmod_copy_factor(other.m_factor, m_common.get());
-    if(m_factor == nullptr || m_common->status < CHOLMOD_OK) {
+    if (m_factor == nullptr || m_common->status < CHOLMOD_OK) {
       free_factor();
       return false;
     }
@@ -336,27 +353,26 @@ public:
     m_single.clear();
     m_double_released = false;
 #endif
-    if(!m_analyzed || A.rows() != m_n || A.cols() != m_n) {
+    if (!m_analyzed || A.rows() != m_n || A.cols() != m_n) {
       m_info = Eigen::InvalidInput;
       return false;
     }
 #ifdef CGAL_POINT_SET_EMD_3_USE_CHOLMOD
     cholmod_sparse view = make_view(A);
     const int ok = cholmod_factorize(&view, m_factor, m_common.get());
-    if(!ok || m_common->status == CHOLMOD_NOT_POSDEF
-       || static_cast<Eigen::Index>(m_factor->minor) < m_n) {
+    if (!ok || m_common->status == CHOLMOD_NOT_POSDEF || static_cast<Eigen::Index>(m_factor->minor) < m_n) {
       m_info = Eigen::NumericalIssue;
       return false;
     }
-    if(m_common->status < CHOLMOD_OK) {
+    if (m_common->status < CHOLMOD_OK) {
       m_info = Eigen::NumericalIssue;
       return false;
     }
-    if(m_single_precision && m_single.assign(*m_factor)) {
+    if (m_single_precision && m_single.assign(*m_factor)) {
       // The solves read the copy only: CHOLMOD's values go (half the factor's memory
       // at the peak of a decomposition), its symbolic factor stays for the next
       // factorize().  Left as it is if the factor is not supernodal.
-      if(!cholmod_change_factor(CHOLMOD_PATTERN, 1, 1, 1, 1, m_factor, m_common.get())) {
+      if (!cholmod_change_factor(CHOLMOD_PATTERN, 1, 1, 1, 1, m_factor, m_common.get())) {
         m_info = Eigen::NumericalIssue;
         return false;
       }
@@ -364,14 +380,17 @@ public:
     }
 #else
     m_ldlt->factorize(A);
-    if(m_ldlt->info() != Eigen::Success) {
+    if (m_ldlt->info() != Eigen::Success) {
       m_info = m_ldlt->info();
       return false;
     }
     // SimplicialLDLT does not fail on indefinite matrices: check D > 0.
     const auto& D = m_ldlt->vectorD();
-    for(Eigen::Index i = 0; i < D.size(); ++i)
-      if(!(D[i] > 0)) { m_info = Eigen::NumericalIssue; return false; }
+    for (Eigen::Index i = 0; i < D.size(); ++i)
+      if (!(D[i] > 0)) {
+        m_info = Eigen::NumericalIssue;
+        return false;
+      }
 #endif
     m_factorized = true;
     m_info = Eigen::Success;
@@ -393,15 +412,15 @@ public:
   /// Same as above, writing the solution into `X` (resized as needed).
   bool solve(const Eigen::MatrixXd& B, Eigen::MatrixXd& X) const
   {
-    if(!m_factorized || B.rows() != m_n) {
+    if (!m_factorized || B.rows() != m_n) {
       m_info = Eigen::InvalidInput;
       X.resize(0, 0);
       return false;
     }
 #ifdef CGAL_POINT_SET_EMD_3_USE_CHOLMOD
-    if(!m_single.empty()) {
+    if (!m_single.empty()) {
       X.resize(B.rows(), B.cols());
-      for(Eigen::Index c = 0; c < B.cols(); ++c)
+      for (Eigen::Index c = 0; c < B.cols(); ++c)
         m_single.solve(B.col(c).data(), X.col(c).data());
       return true;
     }
@@ -416,7 +435,7 @@ public:
     b.dtype = CHOLMOD_DOUBLE;
     const int ok = cholmod_solve2(CHOLMOD_A, m_factor, &b, nullptr, &m_X, nullptr,
                                   &m_Y, &m_E, m_common.get());
-    if(!ok || m_X == nullptr) {
+    if (!ok || m_X == nullptr) {
       m_info = Eigen::NumericalIssue;
       X.resize(0, 0);
       return false;
@@ -428,7 +447,6 @@ public:
 #endif
     return true;
   }
-
 
   Eigen::ComputationInfo info() const { return m_info; }
   bool analyzed() const { return m_analyzed; }
@@ -475,7 +493,7 @@ private:
     v.dtype = CHOLMOD_DOUBLE;
     v.sorted = 1;
     v.packed = 1;
-    if(!A.isCompressed()) {
+    if (!A.isCompressed()) {
       v.nz = const_cast<int*>(A.innerNonZeroPtr());
       v.packed = 0;
     }
@@ -484,12 +502,13 @@ private:
 
   void free_factor()
   {
-    if(m_common == nullptr) return;
-    if(m_factor != nullptr) cholmod_free_factor(&m_factor, m_common.get());
-    if(m_X != nullptr) cholmod_free_dense(&m_X, m_common.get());
-    if(m_Y != nullptr) cholmod_free_dense(&m_Y, m_common.get());
-    if(m_E != nullptr) cholmod_free_dense(&m_E, m_common.get());
-    m_factor = nullptr; m_X = m_Y = m_E = nullptr;
+    if (m_common == nullptr) return;
+    if (m_factor != nullptr) cholmod_free_factor(&m_factor, m_common.get());
+    if (m_X != nullptr) cholmod_free_dense(&m_X, m_common.get());
+    if (m_Y != nullptr) cholmod_free_dense(&m_Y, m_common.get());
+    if (m_E != nullptr) cholmod_free_dense(&m_E, m_common.get());
+    m_factor = nullptr;
+    m_X = m_Y = m_E = nullptr;
     m_single.clear();
     m_double_released = false;
   }
@@ -498,7 +517,7 @@ private:
   void release()
   {
 #ifdef CGAL_POINT_SET_EMD_3_USE_CHOLMOD
-    if(m_common != nullptr) {
+    if (m_common != nullptr) {
       free_factor();
       cholmod_finish(m_common.get());
       m_common.reset();

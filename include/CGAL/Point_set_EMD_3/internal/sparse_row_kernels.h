@@ -67,27 +67,27 @@ sparse_rows_body(const Csr_view& M, const double* X, double* Y, Eigen::Index r, 
   const int* ptr = M.ptr;
   const int* idx = M.idx;
   const double* val = M.val;
-  if(R > 0) r = R;
-  for(Eigen::Index i = b; i < e; ++i) {
+  if (R > 0) r = R;
+  for (Eigen::Index i = b; i < e; ++i) {
     const bool row_masked = mask != nullptr && !per_column && mask[i];
-    for(Eigen::Index c0 = 0; c0 < r; c0 += W) {
+    for (Eigen::Index c0 = 0; c0 < r; c0 += W) {
       const Eigen::Index nc = (R > 0) ? R : std::min<Eigen::Index>(W, r - c0);
       double s[W];
-      for(int c = 0; c < W; ++c) s[c] = 0.;
-      if(!row_masked) {
-        for(int p = ptr[i]; p < ptr[i + 1]; ++p) {
+      for (int c = 0; c < W; ++c) s[c] = 0.;
+      if (!row_masked) {
+        for (int p = ptr[i]; p < ptr[i + 1]; ++p) {
           const double v = val[p];
           const double* x = X + Eigen::Index(idx[p]) * r + c0;
-          for(Eigen::Index c = 0; c < nc; ++c) s[c] += v * x[c];
+          for (Eigen::Index c = 0; c < nc; ++c) s[c] += v * x[c];
         }
-        if(diag != nullptr)
-          for(Eigen::Index c = 0; c < nc; ++c)
+        if (diag != nullptr)
+          for (Eigen::Index c = 0; c < nc; ++c)
             s[c] += diag[per_column ? i * r + c0 + c : i] * V[i * r + c0 + c];
-        if(mask != nullptr && per_column)
-          for(Eigen::Index c = 0; c < nc; ++c)
-            if(mask[i * r + c0 + c]) s[c] = 0.;
+        if (mask != nullptr && per_column)
+          for (Eigen::Index c = 0; c < nc; ++c)
+            if (mask[i * r + c0 + c]) s[c] = 0.;
       }
-      for(Eigen::Index c = 0; c < nc; ++c) Y[i * r + c0 + c] = epilogue(i * r + c0 + c, s[c]);
+      for (Eigen::Index c = 0; c < nc; ++c) Y[i * r + c0 + c] = epilogue(i * r + c0 + c, s[c]);
     }
   }
 }
@@ -110,7 +110,7 @@ void sparse_rows(const Csr_view& M, const double* X, double* Y, Eigen::Index r, 
                  bool per_column, const Epilogue& epilogue)
 {
 #ifdef CGAL_POINT_SET_EMD_3_CPU_DISPATCH
-  if(has_avx2_fma()) {
+  if (has_avx2_fma()) {
     sparse_rows_avx2<R>(M, X, Y, r, b, e, diag, mask, V, per_column, epilogue);
     return;
   }
@@ -131,21 +131,29 @@ void sparse_times_block_then(const Csr_view& M, const double* X, double* Y, Eige
                              bool parallel, const double* diag, const char* mask,
                              const double* V, bool per_column, const Epilogue& epilogue)
 {
-  if(V == nullptr) V = X;
-  if(r == 1) per_column = false; // the same layout
+  if (V == nullptr) V = X;
+  if (r == 1) per_column = false; // the same layout
   const Eigen::Index n = M.rows;
   auto rows = [=, &M, &epilogue](Eigen::Index b, Eigen::Index e) {
-    switch(r) {
-    case 1: sparse_rows<1>(M, X, Y, r, b, e, diag, mask, V, false, epilogue); return;
-    case 2: sparse_rows<2>(M, X, Y, r, b, e, diag, mask, V, per_column, epilogue); return;
-    case 3: sparse_rows<3>(M, X, Y, r, b, e, diag, mask, V, per_column, epilogue); return;
-    default: sparse_rows<0>(M, X, Y, r, b, e, diag, mask, V, per_column, epilogue); return;
+    switch (r) {
+    case 1:
+      sparse_rows<1>(M, X, Y, r, b, e, diag, mask, V, false, epilogue);
+      return;
+    case 2:
+      sparse_rows<2>(M, X, Y, r, b, e, diag, mask, V, per_column, epilogue);
+      return;
+    case 3:
+      sparse_rows<3>(M, X, Y, r, b, e, diag, mask, V, per_column, epilogue);
+      return;
+    default:
+      sparse_rows<0>(M, X, Y, r, b, e, diag, mask, V, per_column, epilogue);
+      return;
     }
   };
 #ifdef CGAL_LINKED_WITH_TBB
   // in parallel when long, or short with long rows (Pᵀ: a few thousand coarse rows of
   // some 30 entries each)
-  if(parallel && (n >= 8192 || (n >= 1024 && Eigen::Index(M.ptr[n]) >= 65536))) {
+  if (parallel && (n >= 8192 || (n >= 1024 && Eigen::Index(M.ptr[n]) >= 65536))) {
     tbb::parallel_for(tbb::blocked_range<Eigen::Index>(0, n, n >= 8192 ? 2048 : 512),
                       [&](const tbb::blocked_range<Eigen::Index>& R) { rows(R.begin(), R.end()); });
     return;

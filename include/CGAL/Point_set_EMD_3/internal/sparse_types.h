@@ -69,7 +69,7 @@ void fill_with_transposed_arrays(const Source& A, Target& B, Eigen::Index rows, 
   CGAL_precondition(static_cast<const void*>(&A) != static_cast<const void*>(&B)); // B is reallocated first
   Source compressed;
   const Source* a = &A;
-  if(!A.isCompressed()) {
+  if (!A.isCompressed()) {
     compressed = A;
     compressed.makeCompressed();
     a = &compressed;
@@ -83,14 +83,14 @@ void fill_with_transposed_arrays(const Source& A, Target& B, Eigen::Index rows, 
   auto* bidx = B.innerIndexPtr();
   auto* bval = B.valuePtr();
   std::vector<typename Target::StorageIndex> next(std::size_t(inner) + 1, 0);
-  for(Eigen::Index p = 0; p < nnz; ++p)
+  for (Eigen::Index p = 0; p < nnz; ++p)
     ++next[std::size_t(idx[p]) + 1];
-  for(Eigen::Index j = 0; j < inner; ++j)
+  for (Eigen::Index j = 0; j < inner; ++j)
     next[std::size_t(j) + 1] += next[std::size_t(j)];
-  for(Eigen::Index j = 0; j <= inner; ++j)
+  for (Eigen::Index j = 0; j <= inner; ++j)
     bptr[j] = next[std::size_t(j)];
-  for(Eigen::Index i = 0; i < outer; ++i) // increasing i: every inner list comes out sorted
-    for(auto p = ptr[i]; p < ptr[i + 1]; ++p) {
+  for (Eigen::Index i = 0; i < outer; ++i) // increasing i: every inner list comes out sorted
+    for (auto p = ptr[i]; p < ptr[i + 1]; ++p) {
       const auto q = next[std::size_t(idx[p])]++;
       bidx[q] = typename Target::StorageIndex(i);
       bval[q] = val[p];

@@ -93,8 +93,8 @@ inline std::vector<Tile> make_tiles(const std::vector<Vec3>& p, std::size_t max_
 {
   struct Node
   {
-    int axis = -1;        // -1: a leaf
-    double split = 0;     // left: coordinate <= split (within the halo: both)
+    int axis = -1; // -1: a leaf
+    double split = 0; // left: coordinate <= split (within the halo: both)
     int child[2] = {-1, -1};
     int leaf = -1;
   };

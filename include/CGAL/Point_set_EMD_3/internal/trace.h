@@ -31,12 +31,12 @@ public:
   Trace_timer() { restart(); }
   void restart()
   {
-    if constexpr(tracing_solves) m_start = std::chrono::steady_clock::now();
+    if constexpr (tracing_solves) m_start = std::chrono::steady_clock::now();
   }
   /// Seconds since the construction or the last `restart()`; 0 without the trace.
   double seconds() const
   {
-    if constexpr(tracing_solves)
+    if constexpr (tracing_solves)
       return std::chrono::duration<double>(std::chrono::steady_clock::now() - m_start).count();
     else
       return 0.;
@@ -48,12 +48,14 @@ private:
 
 /// `std::fprintf(stderr, format, ...)` when the trace is compiled in (the compiler
 /// checks the format against the arguments either way).
+// clang-format off
 #if defined(__GNUC__)
 __attribute__((format(printf, 1, 2)))
 #endif
 inline void trace_solves(const char* format, ...)
+// clang-format on
 {
-  if constexpr(tracing_solves) {
+  if constexpr (tracing_solves) {
     std::va_list args;
     va_start(args, format);
     std::vfprintf(stderr, format, args);

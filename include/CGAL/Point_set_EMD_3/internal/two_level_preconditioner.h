@@ -90,7 +90,6 @@ struct Two_level_settings
 class Two_level_preconditioner
 {
 public:
-
   /// `adj_ptr` (size n+1) / `adj`: the aggregation graph in CSR form.
   /// `points` (size n, or nullptr): coordinates for `linear_coarse_space`.
   bool build(const SpMat& L, const std::vector<std::size_t>& adj_ptr,
@@ -102,7 +101,7 @@ public:
     m_n = n;
     m_blocks = Block_jacobi_smoother(); // `build_block_smoother()` may follow
     m_block_lambda = 0.;
-    if(points != nullptr && Eigen::Index(points->size()) != n) points = nullptr;
+    if (points != nullptr && Eigen::Index(points->size()) != n) points = nullptr;
     const Trace_timer build_timer, step_timer;
     SpMat P = smoothed_aggregation_prolongation(L, adj_ptr, adj, settings.linear_coarse_space ? points : nullptr,
                                                 settings.coarsening_hops, settings.round_aggregates,
@@ -126,7 +125,7 @@ public:
     m_ptp.assign(m_base.size(), 0.);
     bool ok = scatter(base, 1., m_base, false) && scatter(ptp, 1., m_ptp, false);
     m_diag_pos.resize(std::size_t(nc));
-    for(Eigen::Index j = 0; j < nc; ++j) m_diag_pos[std::size_t(j)] = find(j, j);
+    for (Eigen::Index j = 0; j < nc; ++j) m_diag_pos[std::size_t(j)] = find(j, j);
     m_work[0] = Workspace();
     m_work[1] = Workspace();
     m_work[0].matrix = m_pattern;
@@ -147,9 +146,9 @@ public:
   /// corrected concurrently.
   bool prepare_workspace(int slot)
   {
-    if(!m_built || slot < 0 || slot > 1) return false;
+    if (!m_built || slot < 0 || slot > 1) return false;
     Workspace& w = m_work[slot];
-    if(w.ready) return true;
+    if (w.ready) return true;
     w.matrix = m_pattern;
     w.ready = w.coarse.copy_analysis(m_work[0].coarse, m_pattern);
     return w.ready;
@@ -161,47 +160,47 @@ public:
   bool set_anchors(const SpMat& L, const std::vector<char>& is_anchor, const Eigen::VectorXd& d,
                    int slot = 0)
   {
-    if(!prepare_workspace(slot)) return false;
-    if(m_blocks.built()) m_blocks.set_anchors(is_anchor, d, slot);
+    if (!prepare_workspace(slot)) return false;
+    if (m_blocks.built()) m_blocks.set_anchors(is_anchor, d, slot);
     Trace_timer step_timer;
     std::vector<double> vals = m_base;
     const Eigen::Index n = m_n, nc = m_P.cols();
     std::vector<int> anchors;
-    for(Eigen::Index i = 0; i < n; ++i)
-      if(is_anchor[std::size_t(i)]) anchors.push_back(int(i));
+    for (Eigen::Index i = 0; i < n; ++i)
+      if (is_anchor[std::size_t(i)]) anchors.push_back(int(i));
     const Eigen::Index na = Eigen::Index(anchors.size());
     bool ok = true;
-    if(na > 0) {
+    if (na > 0) {
       // Lᴧ: the columns of L at the anchors (n x na); Pa = ZP (na x nc)
       std::vector<Eigen::Triplet<double, int>> T;
       T.reserve(std::size_t(L.nonZeros() / std::max<Eigen::Index>(1, n) + 1) * anchors.size());
-      for(Eigen::Index a = 0; a < na; ++a)
-        for(SpMat::InnerIterator it(L, anchors[std::size_t(a)]); it; ++it)
+      for (Eigen::Index a = 0; a < na; ++a)
+        for (SpMat::InnerIterator it(L, anchors[std::size_t(a)]); it; ++it)
           T.emplace_back(int(it.row()), int(a), it.value());
       SpMat LA(n, na);
       LA.setFromTriplets(T.begin(), T.end());
       T.clear();
-      for(Eigen::Index a = 0; a < na; ++a)
-        for(Sp_row_matrix::InnerIterator it(m_Pr, anchors[std::size_t(a)]); it; ++it)
+      for (Eigen::Index a = 0; a < na; ++a)
+        for (Sp_row_matrix::InnerIterator it(m_Pr, anchors[std::size_t(a)]); it; ++it)
           T.emplace_back(int(a), int(it.col()), it.value());
       Sp_row_matrix Pa(na, nc);
       Pa.setFromTriplets(T.begin(), T.end());
-      const Sp_row_matrix LAt = LA.transpose();        // na x n
-      const Sp_row_matrix G = LAt * m_Cr;               // ZAP = LᴧᵀLP, na x nc
-      const Sp_row_matrix H = LAt * Sp_row_matrix(LA);  // ZAZᵀ, na x na
-      const Sp_row_matrix PaT = Pa.transpose();         // nc x na
-      const Sp_row_matrix X = PaT * G;                  // (ZP)ᵀ(ZAP)
+      const Sp_row_matrix LAt = LA.transpose(); // na x n
+      const Sp_row_matrix G = LAt * m_Cr; // ZAP = LᴧᵀLP, na x nc
+      const Sp_row_matrix H = LAt * Sp_row_matrix(LA); // ZAZᵀ, na x na
+      const Sp_row_matrix PaT = Pa.transpose(); // nc x na
+      const Sp_row_matrix X = PaT * G; // (ZP)ᵀ(ZAP)
       const Sp_row_matrix HPa = H * Pa;
-      const Sp_row_matrix Y = PaT * HPa;                // (ZP)ᵀ(ZAZᵀ)(ZP)
+      const Sp_row_matrix Y = PaT * HPa; // (ZP)ᵀ(ZAZᵀ)(ZP)
       ok = ok && scatter_rows(X, -1., vals, true) && scatter_rows(Y, 1., vals, false);
     }
-    if(d.size() == n && d.cwiseAbs().maxCoeff() > 0.) {
+    if (d.size() == n && d.cwiseAbs().maxCoeff() > 0.) {
       std::vector<Eigen::Triplet<double, int>> T;
       Eigen::Index nd = 0;
-      for(Eigen::Index i = 0; i < n; ++i) {
-        if(is_anchor[std::size_t(i)] || !(d[i] > 0.)) continue;
+      for (Eigen::Index i = 0; i < n; ++i) {
+        if (is_anchor[std::size_t(i)] || !(d[i] > 0.)) continue;
         const double s = std::sqrt(d[i]);
-        for(Sp_row_matrix::InnerIterator it(m_Pr, i); it; ++it)
+        for (Sp_row_matrix::InnerIterator it(m_Pr, i); it; ++it)
           T.emplace_back(int(nd), int(it.col()), s * it.value());
         ++nd;
       }
@@ -213,12 +212,15 @@ public:
     }
     const double corrections_seconds = step_timer.seconds();
     step_timer.restart();
-    if(!ok) return false; // cannot happen: the pattern contains every product's pattern
+    if (!ok) return false; // cannot happen: the pattern contains every product's pattern
     // coarse unknowns whose aggregate lies entirely in Λ: decoupled, unit-scaled diagonal
     std::vector<char> empty(std::size_t(nc), 1);
-    for(Eigen::Index j = 0; j < nc; ++j)
-      for(SpMat::InnerIterator it(m_P, j); it; ++it)
-        if(!is_anchor[std::size_t(it.row())] && it.value() != 0.) { empty[std::size_t(j)] = 0; break; }
+    for (Eigen::Index j = 0; j < nc; ++j)
+      for (SpMat::InnerIterator it(m_P, j); it; ++it)
+        if (!is_anchor[std::size_t(it.row())] && it.value() != 0.) {
+          empty[std::size_t(j)] = 0;
+          break;
+        }
     const double scan_seconds = step_timer.seconds();
     step_timer.restart();
     const bool done = finish(vals, &empty, m_work[slot]);
@@ -230,9 +232,9 @@ public:
   /// Coarse matrix Pᵀ(LᵀL + s I)P (no anchors); numeric factorisation.
   bool set_shift(double s)
   {
-    if(!m_built) return false;
+    if (!m_built) return false;
     std::vector<double> vals = m_base;
-    for(std::size_t t = 0; t < vals.size(); ++t) vals[t] += s * m_ptp[t];
+    for (std::size_t t = 0; t < vals.size(); ++t) vals[t] += s * m_ptp[t];
     return finish(vals, nullptr, m_work[0]);
   }
 
@@ -246,7 +248,7 @@ public:
   {
     Workspace& w = m_work[slot];
     const double om = m_settings.jacobi_damping;
-    if(!m_settings.multiplicative) {
+    if (!m_settings.multiplicative) {
       out.noalias() = (om * inv_diag).asDiagonal() * R;
       coarse_correct(R, out, mask, w);
       return;
@@ -254,7 +256,7 @@ public:
     // symmetric V-cycle: pre-smooth, coarse correction, post-smooth (the blocks exist
     // only for the multiplicative form)
     const bool blocks = m_blocks.built() && mask == nullptr;
-    if(blocks) {
+    if (blocks) {
       out.resize(R.rows(), R.cols());
       m_blocks.apply_base(R, out, m_block_damping, false);
     } else {
@@ -265,7 +267,7 @@ public:
     coarse_correct(w.w2, out, mask, w);
     apply_A(out, w.w1);
     w.w2 = R - w.w1;
-    if(blocks)
+    if (blocks)
       m_blocks.apply_base(w.w2, out, m_block_damping, true);
     else
       out.noalias() += (om * inv_diag).asDiagonal() * w.w2;
@@ -288,22 +290,22 @@ public:
     // form; columns without a coarse factor are zero, the caller smooths them with
     // point Jacobi), else ωD⁻¹R
     const bool blocks = m_blocks.built();
-    if(blocks) {
+    if (blocks) {
       out.resize(R.rows(), R.cols());
-      for(Eigen::Index c = 0; c < R.cols(); ++c)
-        if(!coarse[c]) out.col(c).setZero();
+      for (Eigen::Index c = 0; c < R.cols(); ++c)
+        if (!coarse[c]) out.col(c).setZero();
       m_blocks.apply(R, out, m_block_damping, false, coarse);
     } else {
       out.noalias() = (om * inv_diag).cwiseProduct(R);
     }
-    if(!m_settings.multiplicative) {
+    if (!m_settings.multiplicative) {
       coarse_correct_pair(R, out, mask, coarse);
       return;
     }
-    apply_A_then(out, w.w2, Residual{R.data()});                          // R − A out
+    apply_A_then(out, w.w2, Residual{R.data()}); // R − A out
     coarse_correct_pair(w.w2, out, mask, coarse);
     // post-smoothing
-    if(blocks) {
+    if (blocks) {
       apply_A_then(out, w.w2, Residual{R.data()});
       m_blocks.apply(w.w2, out, m_block_damping, true, coarse);
     } else {
@@ -326,15 +328,15 @@ public:
     Trace_timer step_timer;
     m_blocks = Block_jacobi_smoother();
     m_block_lambda = 0.;
-    if(!m_settings.multiplicative) return false; // the additive form keeps point Jacobi
-    if(!m_blocks.build(L, Lrows.ptr, Lrows.idx, Lrows.val, block_size, m_settings.parallel, shift)) {
+    if (!m_settings.multiplicative) return false; // the additive form keeps point Jacobi
+    if (!m_blocks.build(L, Lrows.ptr, Lrows.idx, Lrows.val, block_size, m_settings.parallel, shift)) {
       m_blocks = Block_jacobi_smoother();
       return false;
     }
     const double blocks_seconds = step_timer.seconds();
     step_timer.restart();
     const double lambda = estimate_block_lambda_max(L, Lrows, shift);
-    if(!(lambda > 0.) || !std::isfinite(lambda)) {
+    if (!(lambda > 0.) || !std::isfinite(lambda)) {
       m_blocks = Block_jacobi_smoother();
       return false;
     }
@@ -365,7 +367,7 @@ public:
   static double coarse_factor_cost(const Sparse_cholesky& chol)
   {
     const double fl = chol.factor_flops(), lnz = chol.factor_nonzeros();
-    if(!(fl >= 0.) || !(lnz >= 0.)) return -1.;
+    if (!(fl >= 0.) || !(lnz >= 0.)) return -1.;
     return fl + coarse_solves_per_factorisation * 4. * lnz;
   }
 
@@ -391,7 +393,7 @@ private:
     w.bc = w.wc; // column-major copy for the coarse solve
     products_seconds += timer.seconds();
     timer.restart();
-    if(!w.coarse.solve(w.bc, w.xc) || w.xc.rows() != w.bc.rows() || w.xc.cols() != w.bc.cols())
+    if (!w.coarse.solve(w.bc, w.xc) || w.xc.rows() != w.bc.rows() || w.xc.cols() != w.bc.cols())
       w.xc = Eigen::MatrixXd::Zero(w.bc.rows(), w.bc.cols()); // no correction
     solve_seconds += timer.seconds();
     timer.restart();
@@ -416,17 +418,20 @@ private:
     CGAL_assertion(r <= 2);
     auto solve = [&](int c) {
       Workspace& wk = m_work[c];
-      if(c >= r || !coarse[c]) return;
+      if (c >= r || !coarse[c]) return;
       wk.bc = w.wc.col(c);
-      if(!wk.coarse.solve(wk.bc, wk.xc) || wk.xc.rows() != wk.bc.rows() || wk.xc.cols() != 1)
+      if (!wk.coarse.solve(wk.bc, wk.xc) || wk.xc.rows() != wk.bc.rows() || wk.xc.cols() != 1)
         wk.xc = Eigen::MatrixXd::Zero(wk.bc.rows(), 1); // no correction: PCG still converges, slower
     };
-    run_concurrently(par && r == 2 && coarse[0] && coarse[1], [&] { solve(0); }, [&] { solve(1); });
+    run_concurrently(
+      par && r == 2 && coarse[0] && coarse[1], [&] { solve(0); }, [&] { solve(1); });
     solve_seconds += timer.seconds();
     timer.restart();
-    for(int c = 0; c < int(r); ++c) {
-      if(coarse[c]) w.wc.col(c) = m_work[c].xc.col(0);
-      else w.wc.col(c).setZero();
+    for (int c = 0; c < int(r); ++c) {
+      if (coarse[c])
+        w.wc.col(c) = m_work[c].xc.col(0);
+      else
+        w.wc.col(c).setZero();
     }
     // out += mask(P xc), in place
     sparse_times_block_then(csr(m_Pr), w.wc.data(), out.data(), r, par, nullptr, mask, nullptr, true,
@@ -441,22 +446,21 @@ public:
   double trace_c() const { return m_work[0].trace_c + m_work[1].trace_c; }
 
 private:
-
   bool finish(std::vector<double>& vals, const std::vector<char>* empty, Workspace& w)
   {
     const Eigen::Index nc = m_P.cols();
     double dmax = 0.;
-    for(Eigen::Index j = 0; j < nc; ++j) dmax = std::max(dmax, vals[m_diag_pos[std::size_t(j)]]);
-    if(!(dmax > 0.)) dmax = 1.;
-    if(empty != nullptr) {
+    for (Eigen::Index j = 0; j < nc; ++j) dmax = std::max(dmax, vals[m_diag_pos[std::size_t(j)]]);
+    if (!(dmax > 0.)) dmax = 1.;
+    if (empty != nullptr) {
       const int* ptr = m_pattern.outerIndexPtr();
       const int* idx = m_pattern.innerIndexPtr();
-      for(Eigen::Index j = 0; j < nc; ++j)
-        for(int p = ptr[j]; p < ptr[j + 1]; ++p)
-          if((*empty)[std::size_t(j)] || (*empty)[std::size_t(idx[p])])
+      for (Eigen::Index j = 0; j < nc; ++j)
+        for (int p = ptr[j]; p < ptr[j + 1]; ++p)
+          if ((*empty)[std::size_t(j)] || (*empty)[std::size_t(idx[p])])
             vals[std::size_t(p)] = (idx[p] == j) ? dmax : 0.;
     }
-    for(Eigen::Index j = 0; j < nc; ++j) vals[m_diag_pos[std::size_t(j)]] += 1e-12 * dmax;
+    for (Eigen::Index j = 0; j < nc; ++j) vals[m_diag_pos[std::size_t(j)]] += 1e-12 * dmax;
     std::copy(vals.begin(), vals.end(), w.matrix.valuePtr());
     return w.coarse.factorize(w.matrix);
   }
@@ -474,13 +478,13 @@ private:
   static bool analyze_coarse_pattern(const SpMat& pattern, Sparse_cholesky& chol)
   {
     chol = Sparse_cholesky(Cholesky_ordering::Automatic);
-    if(!chol.analyze(pattern)) return false;
+    if (!chol.analyze(pattern)) return false;
     const double cost_default = coarse_factor_cost(chol);
-    if(!(cost_default > 0.)) return true;
+    if (!(cost_default > 0.)) return true;
     Sparse_cholesky metis(Cholesky_ordering::METIS);
-    if(metis.analyze(pattern)) {
+    if (metis.analyze(pattern)) {
       const double cost_metis = coarse_factor_cost(metis);
-      if(cost_metis > 0. && cost_metis < cost_default) chol = std::move(metis);
+      if (cost_metis > 0. && cost_metis < cost_default) chol = std::move(metis);
     }
     return true;
   }
@@ -490,18 +494,18 @@ private:
     const int* b = m_pattern.innerIndexPtr() + m_pattern.outerIndexPtr()[j];
     const int* e = m_pattern.innerIndexPtr() + m_pattern.outerIndexPtr()[j + 1];
     const int* p = std::lower_bound(b, e, int(i));
-    if(p == e || *p != i) return std::size_t(-1);
+    if (p == e || *p != i) return std::size_t(-1);
     return std::size_t(p - m_pattern.innerIndexPtr());
   }
 
   // vals += scale * upper(T), T column-major symmetric (entries with row <= col used)
   bool scatter(const SpMat& T, double scale, std::vector<double>& vals, bool) const
   {
-    for(Eigen::Index j = 0; j < T.outerSize(); ++j)
-      for(SpMat::InnerIterator it(T, j); it; ++it) {
-        if(it.row() > j) continue;
+    for (Eigen::Index j = 0; j < T.outerSize(); ++j)
+      for (SpMat::InnerIterator it(T, j); it; ++it) {
+        if (it.row() > j) continue;
         const std::size_t p = find(it.row(), j);
-        if(p == std::size_t(-1)) return false;
+        if (p == std::size_t(-1)) return false;
         vals[p] += scale * it.value();
       }
     return true;
@@ -512,12 +516,12 @@ private:
   bool scatter_rows(const Sp_row_matrix& T, double scale, std::vector<double>& vals,
                     bool symmetrise) const
   {
-    for(Eigen::Index i = 0; i < T.outerSize(); ++i)
-      for(Sp_row_matrix::InnerIterator it(T, i); it; ++it) {
+    for (Eigen::Index i = 0; i < T.outerSize(); ++i)
+      for (Sp_row_matrix::InnerIterator it(T, i); it; ++it) {
         const Eigen::Index j = it.col();
-        if(!symmetrise && i > j) continue;
+        if (!symmetrise && i > j) continue;
         const std::size_t p = find(std::min(i, j), std::max(i, j));
-        if(p == std::size_t(-1)) return false;
+        if (p == std::size_t(-1)) return false;
         vals[p] += ((symmetrise && i == j) ? 2. : 1.) * scale * it.value();
       }
     return true;
@@ -529,21 +533,21 @@ private:
   double estimate_block_lambda_max(const SpMat& L, const Csr_view& Lrows, double shift) const
   {
     const Eigen::Index n = L.rows();
-    if(n == 0) return 0.;
+    if (n == 0) return 0.;
     Eigen::VectorXd x(n), t(n), Ax(n), Bx, z;
-    for(Eigen::Index i = 0; i < n; ++i) x[i] = std::sin(0.7 * double(i) + 0.3) + 0.5 * std::cos(0.013 * double(i));
+    for (Eigen::Index i = 0; i < n; ++i) x[i] = std::sin(0.7 * double(i) + 0.3) + 0.5 * std::cos(0.013 * double(i));
     double lambda = 0.;
-    for(int it = 0; it < 20; ++it) {
+    for (int it = 0; it < 20; ++it) {
       x /= x.norm();
       sparse_times_block(Lrows, x.data(), t.data(), 1, m_settings.parallel);
       sparse_times_block(transposed_csr(L), t.data(), Ax.data(), 1, m_settings.parallel);
       Ax += shift * x;
       m_blocks.multiply_blocks(x, Bx);
       const double xBx = x.dot(Bx);
-      if(!(xBx > 0.)) return 0.;
+      if (!(xBx > 0.)) return 0.;
       lambda = x.dot(Ax) / xBx;
       m_blocks.solve_blocks(Ax, z);
-      if(!(z.norm() > 0.)) break;
+      if (!(z.norm() > 0.)) break;
       x = z;
     }
     return 1.05 * lambda;
@@ -553,9 +557,9 @@ private:
   Eigen::Index m_n = 0;
   Block_jacobi_smoother m_blocks;
   double m_block_damping = 0.8, m_block_lambda = 0.;
-  SpMat m_P;                  // prolongation n x nc
+  SpMat m_P; // prolongation n x nc
   Sp_row_matrix m_Pr, m_Pt, m_Cr;
-  SpMat m_pattern;            // upper triangle of the coarse pattern
+  SpMat m_pattern; // upper triangle of the coarse pattern
   std::vector<double> m_base, m_ptp;
   std::vector<std::size_t> m_diag_pos;
   bool m_built = false;
