@@ -7,7 +7,7 @@ if(POINT_SET_EMD_3_SOLVER_STUDY_NATIVE)
   target_compile_options(solver_study PRIVATE -march=native)
 endif()
 
-# Table 1 of the paper and the scaling study (owner: issue 4, see benchmark/README.md).
+# Table 1 of the paper and the scaling study (benchmark/README.md).
 add_executable(table1 table1.cpp)
 target_link_libraries(table1 PRIVATE CGAL::Point_set_EMD_3)
 

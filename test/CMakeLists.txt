@@ -20,7 +20,7 @@ endfunction()
 # --- test support
 point_set_emd_3_add_test(test_shapes_selftest)
 
-# --- foundation (issue 2)
+# --- foundation: the Laplacian, the signal, the structure measure, bad input
 point_set_emd_3_add_test(test_operators)
 point_set_emd_3_add_test(test_robustness)
 # Parallel_tag without TBB stops at the package's static_assert with a clear message.
@@ -31,7 +31,7 @@ add_test(NAME parallel_tag_without_tbb_is_rejected
 set_tests_properties(parallel_tag_without_tbb_is_rejected PROPERTIES
   PASS_REGULAR_EXPRESSION "Point_set_EMD_3: CGAL::Parallel_tag needs TBB")
 
-# --- decomposition and applications (issue 3)
+# --- the decomposition, the applications and the denoising quality
 point_set_emd_3_add_test(test_decomposition)
 point_set_emd_3_add_test(test_applications)
 point_set_emd_3_add_test(test_denoising)
