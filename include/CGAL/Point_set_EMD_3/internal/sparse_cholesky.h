@@ -29,6 +29,7 @@
 #include <cstring>
 #include <limits>
 #include <memory>
+#include <mutex>
 #include <utility>
 #include <vector>
 
@@ -303,7 +304,15 @@ public:
 #ifdef CGAL_POINT_SET_EMD_3_USE_CHOLMOD
     free_factor();
     cholmod_sparse view = make_view(A);
-    m_factor = cholmod_analyze(&view, m_common.get());
+    {
+      // One analysis at a time in the process: METIS, which CHOLMOD may call for the
+      // ordering, keeps its random state in globals, and two concurrent analyses (two
+      // tiles of emd_smooth_point_set_in_tiles()) then got different orderings from one
+      // run to the next, and different results.
+      static std::mutex analysis_mutex;
+      std::lock_guard<std::mutex> lock(analysis_mutex);
+      m_factor = cholmod_analyze(&view, m_common.get());
+    }
     if (m_factor == nullptr || m_common->status < CHOLMOD_OK) {
       free_factor();
       return false;
