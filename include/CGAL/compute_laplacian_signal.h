@@ -18,33 +18,6 @@
 #include <vector>
 
 namespace CGAL {
-namespace Point_set_EMD_3 {
-namespace internal {
-
-/// The user's normals for Eq. 2 (`normal_map`), checked and normalised; empty when
-/// the user gives none.
-template <typename PointRange, typename NamedParameters>
-std::vector<Vec3> given_normals(const PointRange& points, const NamedParameters& np)
-{
-  if constexpr (!CGAL::parameters::is_default_parameter<NamedParameters,
-                                                        CGAL::internal_np::normal_t>::value)
-    return read_normals(points, CGAL::parameters::get_parameter(np, CGAL::internal_np::normal_map));
-  else
-    return std::vector<Vec3>();
-}
-
-/// The normals of the signal: `given` (from `given_normals()`) unless it is empty,
-/// else estimated over the k-neighbourhoods of `g` (see `estimate_oriented_normals()`).
-template <typename ConcurrencyTag>
-std::vector<Vec3> signal_normals(std::vector<Vec3> given, const Local_geometry& g)
-{
-  if (!given.empty())
-    return given;
-  return estimate_oriented_normals<ConcurrencyTag>(g.cloud, g.neighborhood, g.frames);
-}
-
-} // namespace internal
-} // namespace Point_set_EMD_3
 
 /**
    \ingroup PkgPointSetEMD3Ref

@@ -15,12 +15,13 @@
 #include <CGAL/Point_set_EMD_3/internal/feature_normals.h>
 #include <CGAL/Point_set_EMD_3/internal/feature_snapping.h>
 #include <CGAL/Point_set_EMD_3/internal/huge_pages.h>
+#include <CGAL/Point_set_EMD_3/internal/local_geometry.h>
+#include <CGAL/Point_set_EMD_3/internal/named_parameters.h>
 #include <CGAL/Point_set_EMD_3/internal/normals.h>
 #include <CGAL/Point_set_EMD_3/internal/operators.h>
 #include <CGAL/Point_set_EMD_3/internal/reconstruction_solver.h>
 #include <CGAL/Point_set_EMD_3/internal/sparse_types.h>
 #include <CGAL/Point_set_EMD_3/internal/trace.h>
-#include <CGAL/compute_laplacian_signal.h>
 
 #include <CGAL/Named_function_parameters.h>
 #include <CGAL/number_type_config.h>

@@ -6,6 +6,7 @@
 #ifndef CGAL_POINT_SET_EMD_3_INTERNAL_LOCAL_GEOMETRY_H
 #define CGAL_POINT_SET_EMD_3_INTERNAL_LOCAL_GEOMETRY_H
 
+#include <CGAL/Point_set_EMD_3/internal/coincident_points.h>
 #include <CGAL/Point_set_EMD_3/internal/concurrency.h>
 #include <CGAL/Point_set_EMD_3/internal/huge_pages.h>
 #include <CGAL/Point_set_EMD_3/internal/point_cloud.h>
@@ -146,6 +147,19 @@ bool compute_structure_measure_values(const Local_points& cloud, const Neighborh
 /// Default θ of Eq. 14: twice the mean nearest-neighbour distance (the paper
 /// recommends 1.5 to 3 times).
 inline double default_theta(double spacing) { return 2.0 * spacing; }
+
+/// Neighbourhoods, frames and scales of a point set.
+struct Local_geometry
+{
+  Local_points cloud; ///< the distinct points (internal/coincident_points.h)
+  Coincident_points coincident; ///< input points -> distinct points
+  Neighborhood neighborhood;
+  std::vector<Local_frame> frames;
+  double spacing = 0; ///< mean nearest-neighbour distance h
+  double neighborhood_radius = 0; ///< mean distance to the k-th neighbour
+
+  std::size_t size() const { return cloud.size(); }
+};
 
 } // namespace internal
 } // namespace Point_set_EMD_3

@@ -5,6 +5,7 @@
 #ifndef CGAL_POINT_SET_EMD_3_INTERNAL_NAMED_PARAMETERS_H
 #define CGAL_POINT_SET_EMD_3_INTERNAL_NAMED_PARAMETERS_H
 
+#include <CGAL/Point_set_EMD_3/exceptions.h>
 #include <CGAL/Point_set_EMD_3/internal/point_cloud.h>
 
 #include <CGAL/Named_function_parameters.h>
@@ -16,6 +17,16 @@
 namespace CGAL {
 namespace Point_set_EMD_3 {
 namespace internal {
+
+/// Checks a user-given positive scalar parameter.
+inline void check_positive_parameter(double value, const char* name)
+{
+  if (!(std::isfinite(value) && value > 0)) {
+    std::ostringstream os;
+    os << "parameter " << name << " = " << value << " must be finite and positive";
+    throw Invalid_input(os.str());
+  }
+}
 
 /// A positive scalar parameter whose default derives from the data: 0 when the
 /// caller did not give it, otherwise its value, checked (throws `Invalid_input`).

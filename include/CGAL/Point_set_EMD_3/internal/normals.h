@@ -16,6 +16,8 @@
 #include <CGAL/Point_set_EMD_3/internal/huge_pages.h>
 
 #include <CGAL/Eigen_svd.h>
+#include <CGAL/Named_function_parameters.h>
+#include <CGAL/boost/graph/named_params_helper.h>
 #include <Eigen/Dense>
 #include <CGAL/Monge_via_jet_fitting.h>
 #include <CGAL/Simple_cartesian.h>
@@ -291,6 +293,28 @@ std::vector<Vec3> estimate_oriented_normals(const Local_points& cloud, const Nei
   std::vector<Vec3> normals = jet_normals<ConcurrencyTag>(cloud, nb, frames);
   orient_normals_by_spanning_tree(cloud, nb, normals);
   return normals;
+}
+
+/// The user's normals for Eq. 2 (`normal_map`), checked and normalised; empty when
+/// the user gives none.
+template <typename PointRange, typename NamedParameters>
+std::vector<Vec3> given_normals(const PointRange& points, const NamedParameters& np)
+{
+  if constexpr (!CGAL::parameters::is_default_parameter<NamedParameters,
+                                                        CGAL::internal_np::normal_t>::value)
+    return read_normals(points, CGAL::parameters::get_parameter(np, CGAL::internal_np::normal_map));
+  else
+    return std::vector<Vec3>();
+}
+
+/// The normals of the signal: `given` (from `given_normals()`) unless it is empty,
+/// else estimated over the k-neighbourhoods of `g` (see `estimate_oriented_normals()`).
+template <typename ConcurrencyTag>
+std::vector<Vec3> signal_normals(std::vector<Vec3> given, const Local_geometry& g)
+{
+  if (!given.empty())
+    return given;
+  return estimate_oriented_normals<ConcurrencyTag>(g.cloud, g.neighborhood, g.frames);
 }
 
 } // namespace internal

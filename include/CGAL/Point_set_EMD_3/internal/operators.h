@@ -25,19 +25,6 @@ namespace CGAL {
 namespace Point_set_EMD_3 {
 namespace internal {
 
-/// Neighbourhoods, frames and scales of a point set.
-struct Local_geometry
-{
-  Local_points cloud; ///< the distinct points (internal/coincident_points.h)
-  Coincident_points coincident; ///< input points -> distinct points
-  Neighborhood neighborhood;
-  std::vector<Local_frame> frames;
-  double spacing = 0; ///< mean nearest-neighbour distance h
-  double neighborhood_radius = 0; ///< mean distance to the k-th neighbour
-
-  std::size_t size() const { return cloud.size(); }
-};
-
 /// Throws `Invalid_input` if merging coincident points left fewer than k + 1.
 inline void check_distinct_points(const Local_points& distinct, const Coincident_points& map, unsigned int k)
 {

@@ -209,16 +209,6 @@ inline double mean_neighborhood_radius(const Neighborhood& nb)
   return sum / double(n);
 }
 
-/// Checks a user-given positive scalar parameter.
-inline void check_positive_parameter(double value, const char* name)
-{
-  if (!(std::isfinite(value) && value > 0)) {
-    std::ostringstream os;
-    os << "parameter " << name << " = " << value << " must be finite and positive";
-    throw Invalid_input(os.str());
-  }
-}
-
 } // namespace internal
 } // namespace Point_set_EMD_3
 } // namespace CGAL
