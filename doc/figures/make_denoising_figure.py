@@ -18,6 +18,8 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 
+from ply_points import read_binary_ply_xyz
+
 
 def noisy_cube(n=40, noise=0.5, seed=42):
     """The surface of [-1, 1]^3 on a grid of spacing h = 2/n, Gaussian noise noise*h."""
@@ -28,26 +30,6 @@ def noisy_cube(n=40, noise=0.5, seed=42):
     p = -1 + h * np.stack([i[on_surface], j[on_surface], l[on_surface]], axis=1).astype(float)
     rng = np.random.default_rng(seed)
     return p + rng.normal(0.0, noise * h, p.shape), h
-
-
-def read_binary_ply_xyz(path):
-    with open(path, "rb") as f:
-        names, count = [], 0
-        while True:
-            line = f.readline().decode("ascii").strip()
-            if line.startswith("format") and "binary_little_endian" not in line:
-                sys.exit("expected a binary little-endian PLY")
-            if line.startswith("element vertex"):
-                count = int(line.split()[2])
-            elif line.startswith("property"):
-                kind, name = line.split()[1:3]
-                if kind != "double":
-                    sys.exit("expected double properties")
-                names.append(name)
-            elif line == "end_header":
-                break
-        data = np.frombuffer(f.read(8 * len(names) * count), dtype="<f8").reshape(count, len(names))
-    return data[:, [names.index("x"), names.index("y"), names.index("z")]]
 
 
 def main():

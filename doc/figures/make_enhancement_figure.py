@@ -19,6 +19,8 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 
+from ply_points import read_binary_ply_xyz
+
 
 def rippled_sphere(n=30000):
     """The example's input: a Fibonacci sphere with ripples of amplitude 0.01."""
@@ -29,26 +31,6 @@ def rippled_sphere(n=30000):
     x, y = r * np.cos(golden * i), r * np.sin(golden * i)
     s = 1.0 + 0.01 * np.sin(25 * x) * np.sin(25 * y) * np.sin(25 * z)
     return np.stack([s * x, s * y, s * z], axis=1)
-
-
-def read_binary_ply_xyz(path):
-    with open(path, "rb") as f:
-        names, count = [], 0
-        while True:
-            line = f.readline().decode("ascii").strip()
-            if line.startswith("format") and "binary_little_endian" not in line:
-                sys.exit("expected a binary little-endian PLY")
-            if line.startswith("element vertex"):
-                count = int(line.split()[2])
-            elif line.startswith("property"):
-                kind, name = line.split()[1:3]
-                if kind != "double":
-                    sys.exit("expected double properties")
-                names.append(name)
-            elif line == "end_header":
-                break
-        data = np.frombuffer(f.read(8 * len(names) * count), dtype="<f8").reshape(count, len(names))
-    return data[:, [names.index("x"), names.index("y"), names.index("z")]]
 
 
 def profile(p, band):
