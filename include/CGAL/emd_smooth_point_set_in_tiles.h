@@ -25,7 +25,7 @@
 #include <exception>
 #include <functional>
 #include <mutex>
-#include <sstream>
+#include <string>
 #include <type_traits>
 #include <vector>
 
@@ -195,6 +195,15 @@ bool emd_smooth_point_set_in_tiles(PointRange& points, unsigned int k,
   // The first failure, with the tile it came from; the other tiles then stop.
   std::mutex error_mutex;
   std::exception_ptr error;
+  auto keep_first_error = [&](std::exception_ptr e) {
+    std::lock_guard<std::mutex> lock(error_mutex);
+    if (!error)
+      error = e;
+    cancelled.store(true);
+  };
+  auto tile_name = [&](std::size_t t) {
+    return "tile " + std::to_string(t) + " of " + std::to_string(tiles.size());
+  };
   auto run_tile = [&](std::size_t t) {
     if (cancelled.load())
       return;
@@ -227,27 +236,16 @@ bool emd_smooth_point_set_in_tiles(PointRange& points, unsigned int k,
         done = emd_smooth_point_set<CGAL::Sequential_tag>(tile_range, k, with_map);
       }
     } catch (const EMD::Invalid_input& e) {
-      std::ostringstream os;
-      os << "tile " << t << " of " << tiles.size() << " (" << tile.points.size() << " points with its halo): "
-         << EMD::internal::without_package_prefix(e.what());
-      std::lock_guard<std::mutex> lock(error_mutex);
-      if (!error)
-        error = std::make_exception_ptr(EMD::Invalid_input(os.str()));
-      cancelled.store(true);
+      keep_first_error(std::make_exception_ptr(EMD::Invalid_input(
+        tile_name(t) + " (" + std::to_string(tile.points.size()) + " points with its halo): " +
+        EMD::internal::without_package_prefix(e.what()))));
       return;
     } catch (const EMD::Numerical_failure& e) {
-      std::ostringstream os;
-      os << "tile " << t << " of " << tiles.size() << ": " << EMD::internal::without_package_prefix(e.what());
-      std::lock_guard<std::mutex> lock(error_mutex);
-      if (!error)
-        error = std::make_exception_ptr(EMD::Numerical_failure(os.str()));
-      cancelled.store(true);
+      keep_first_error(std::make_exception_ptr(
+        EMD::Numerical_failure(tile_name(t) + ": " + EMD::internal::without_package_prefix(e.what()))));
       return;
     } catch (...) {
-      std::lock_guard<std::mutex> lock(error_mutex);
-      if (!error)
-        error = std::current_exception();
-      cancelled.store(true);
+      keep_first_error(std::current_exception());
       return;
     }
     if (!done) {
