@@ -184,11 +184,84 @@ static void benchmark_targets()
               r.emd.band / band15);
     }
   }
+  // Without normals: the sides of the sheet are found (internal/sheet_orientation.h).
+  // Measured at 8000 points, three seeds, k = 15: 0.148 h at σ = 0.5 h (bilateral
+  // 0.67 h), 0.484 h at σ = 1 h (jet 0.788 h, noisy 0.906 h).
   const Cad_run plate = cad_run(cad::thin_plate_for(n, 3.0), n, 0.5, 15, false);
-  check(plate.emd.all < plate.noisy.all, "  thin plate closer than the noisy input (emd / noisy)",
+  check(plate.emd.all < 0.5 * plate.noisy.all, "  thin plate, sigma = 0.5 h: <= 0.5 x the noisy input (emd / noisy)",
         plate.emd.all / plate.noisy.all);
-  check(plate.emd.all <= plate.best_all(), "  thin plate no worse than the best peer (emd / best)",
+  check(plate.emd.all <= 0.5 * plate.best_all(), "  thin plate, sigma = 0.5 h: <= 0.5 x the best peer (emd / best)",
         plate.emd.all / plate.best_all());
+  const Cad_run plate1 = cad_run(cad::thin_plate_for(n, 3.0), n, 1.0, 15, false);
+  check(plate1.emd.all < 0.7 * plate1.noisy.all, "  thin plate, sigma = 1 h: <= 0.7 x the noisy input (emd / noisy)",
+        plate1.emd.all / plate1.noisy.all);
+  check(plate1.emd.all <= 0.8 * plate1.best_all(), "  thin plate, sigma = 1 h: <= 0.8 x the best peer (emd / best)",
+        plate1.emd.all / plate1.best_all());
+}
+
+/// The sides of thin sheets (`Point_set_mode_decomposition::sheet_sides()`) against
+/// the truth: on the plate 3 h thick, nearly every point gets the side of the
+/// sample it was drawn from (its normal pointing away from the other side); on
+/// shapes of one layer (the cube, the sphere), at σ up to 3 h, no point gets one;
+/// with the user's normals, none is estimated.
+static void sheet_sides()
+{
+  std::cout << "Sides of a thin sheet found without normals" << std::endl;
+  const std::size_t n = 8000;
+  typedef EMD::Point_set_mode_decomposition<Tag> Decomposition;
+  const auto noisy_sample = [&](const cad::Shape& shape, double sigma, std::vector<cad::V3>& v,
+                                std::vector<cad::V3>& nv) {
+    const double h = shape.spacing(n);
+    shape.sample(n, 1077, v, nv);
+    Random rng(4111);
+    std::vector<Point> p;
+    for (const cad::V3& q : v)
+      p.emplace_back(q.x() + rng.gaussian(sigma * h), q.y() + rng.gaussian(sigma * h), q.z() + rng.gaussian(sigma * h));
+    return p;
+  };
+  const cad::Shape plate = cad::thin_plate_for(n, 3.0);
+  for (double sigma : {0.5, 1.0}) {
+    std::vector<cad::V3> v, nv;
+    const std::vector<Point> p = noisy_sample(plate, sigma, v, nv);
+    Decomposition d;
+    d.compute(p, k, EMD::parameters::feature_aware_laplacian(true));
+    const std::vector<Eigen::Vector3d>& sides = d.sheet_sides();
+    std::size_t faces = 0, with_side = 0, right = 0; // points of the two large faces
+    for (std::size_t i = 0; i < p.size(); ++i) {
+      if (std::abs(nv[i].z()) < 0.5)
+        continue; // the rim
+      ++faces;
+      if (sides[i].squaredNorm() > 0) {
+        ++with_side;
+        right += sides[i].dot(nv[i]) > 0;
+      }
+    }
+    const std::string at = "  plate, sigma = " + std::to_string(sigma).substr(0, 3) + " h: ";
+    check(double(with_side) >= 0.95 * double(faces), at + "faces' points with a side (fraction)",
+          double(with_side) / double(faces));
+    check(double(right) >= (sigma < 0.75 ? 0.97 : 0.85) * double(with_side), at + "sides of the sample drawn from (fraction)",
+          double(right) / double(with_side));
+  }
+  for (const cad::Shape& shape : {cad::cube(), cad::sphere()})
+    for (double sigma : {0.5, 1.0, 3.0}) {
+      std::vector<cad::V3> v, nv;
+      const std::vector<Point> p = noisy_sample(shape, sigma, v, nv);
+      Decomposition d;
+      d.compute(p, k, EMD::parameters::feature_aware_laplacian(true));
+      std::size_t with_side = 0;
+      for (const Eigen::Vector3d& s : d.sheet_sides())
+        with_side += s.squaredNorm() > 0;
+      check(with_side == 0, "  " + shape.name + ", sigma = " + std::to_string(sigma).substr(0, 3) + " h: points with a side",
+            double(with_side));
+    }
+  std::vector<cad::V3> v, nv;
+  std::vector<Point_with_normal> pn;
+  for (const Point& q : noisy_sample(plate, 0.5, v, nv))
+    pn.emplace_back(q, Vector(0, 0, 1));
+  Decomposition d;
+  d.compute(pn, k, EMD::parameters::feature_aware_laplacian(true, CGAL::parameters::point_map(CGAL::First_of_pair_property_map<Point_with_normal>())
+                     .normal_map(CGAL::Second_of_pair_property_map<Point_with_normal>())));
+  check(d.sheet_sides().empty(), "  with the user's normals, no sides are estimated");
 }
 
 /// The plate 3 h thick at σ = 1 h, where a spanning tree orients both sides alike
@@ -330,6 +403,7 @@ int main()
   }
   benchmark_targets();
   thin_plate_with_oriented_normals();
+  sheet_sides();
   tiles();
   return finish("test_denoising");
 }

@@ -233,6 +233,8 @@ bool emd_smooth_point_set(PointRange& points, unsigned int k,
   const CGAL::Named_function_parameters<decltype(copy_map), CGAL::internal_np::point_t, NamedParameters>
     with_copy(copy_map, np);
 
+  // The sides of thin sheets found by the first pass, for the later ones.
+  std::vector<Eigen::Vector3d> sheet_sides;
   auto run_passes = [&](const auto& base_np) {
     for (std::size_t pass = 0; pass < passes; ++pass) {
       // The decomposition reports the first 80 % of a pass, the reconstruction the rest.
@@ -243,12 +245,15 @@ bool emd_smooth_point_set(PointRange& points, unsigned int k,
         };
       EMD::Point_set_mode_decomposition<ConcurrencyTag> decomposition;
       const auto pass_np = EMD::parameters::number_of_imfs(imfs, EMD::parameters::tau(tau, EMD::parameters::feature_aware_laplacian(feature_operator, EMD::parameters::gamma(gamma, base_np.callback(pass_callback)))));
-      const bool done = noise > 0 ? decomposition.compute(indices, k, EMD::parameters::noise_level(noise, pass_np))
-                                  : decomposition.compute(indices, k, pass_np);
+      const auto sides_np = EMD::parameters::sheet_sides(pass == 0 ? nullptr : &sheet_sides, pass_np);
+      const bool done = noise > 0 ? decomposition.compute(indices, k, EMD::parameters::noise_level(noise, sides_np))
+                                  : decomposition.compute(indices, k, sides_np);
       if (!done)
         return false;
       if (!(noise > 0))
         noise = decomposition.noise_level();
+      if (pass == 0)
+        sheet_sides = decomposition.sheet_sides();
       const std::vector<Eigen::Vector3d> p = decomposition.reconstruct(decomposition.residue());
       for (std::size_t i = 0; i < p.size(); ++i) {
         if (!p[i].allFinite())

@@ -13,6 +13,7 @@
 #include <CGAL/Point_set_EMD_3/internal/decomposition.h>
 #include <CGAL/Point_set_EMD_3/internal/envelope_solver.h>
 #include <CGAL/Point_set_EMD_3/internal/feature_normals.h>
+#include <CGAL/Point_set_EMD_3/internal/sheet_orientation.h>
 #include <CGAL/Point_set_EMD_3/internal/feature_snapping.h>
 #include <CGAL/Point_set_EMD_3/internal/huge_pages.h>
 #include <CGAL/Point_set_EMD_3/internal/local_geometry.h>
@@ -112,7 +113,9 @@ public:
      reconstruction use, instead of the operator of the paper, one that cuts across
      sharp edges and thin sheets: normals that do not average across edges (estimated
      over max(k, 60) neighbours, oriented like the user's `normal_map` if given, or taken as
-     given with `use_given_normals` = `true`), D (Eq. 13-16) voted with them, the
+     given with `use_given_normals` = `true`; without a `normal_map`, oriented by a spanning
+     tree, then, where two layers of points lie a few σ apart, away from the other layer:
+     see `sheet_sides()`), D (Eq. 13-16) voted with them, the
      Laplacian of Eq. 8 times a factor that cuts neighbours of another normal and
      neighbours more than 2σ off the point's tangent plane (σ: `noise_level`), and a
      reconstruction along the normals only, L U = (f' - f) N, followed by a projection
@@ -315,6 +318,17 @@ public:
                            the value used is returned by `noise_level()`)}
          \cgalParamExtra{Used only with the feature-aware operator.}
        \cgalParamNEnd
+
+       \cgalParamNBegin{sheet_sides}
+         \cgalParamDescription{the sides of thin sheets found by an earlier decomposition of the
+                               same points, its `sheet_sides()`, used instead of finding them
+                               again (`CGAL::Point_set_EMD_3::parameters::sheet_sides()`)}
+         \cgalParamType{`const std::vector<Eigen::Vector3d>*`, one vector per point (or null)}
+         \cgalParamDefault{found from the points}
+         \cgalParamExtra{Used only with the feature-aware operator and without a `normal_map`.
+                         `CGAL::emd_smooth_point_set()` passes the first pass's to the later
+                         passes, whose smoother points would no longer show both sides apart.}
+       \cgalParamNEnd
      \cgalNamedParamsEnd
 
      \return `true` on completion, `false` if the callback cancelled.
@@ -355,6 +369,7 @@ public:
     const bool feature_operator = feature_aware && s.feature_aware_laplacian;
     double noise = 0, gate_sigma = 0;
     std::shared_ptr<internal::Neighborhood> feature_neighborhood;
+    std::vector<Vector> sheet_sides;
     progress.enter_stage(0.1, 0.15);
     if (feature_operator) {
       // The normals that do not blend across edges, over larger neighbourhoods
@@ -369,6 +384,23 @@ public:
       std::vector<double>().swap(feature_neighborhood->squared_distance); // only the indices are used
       if (!user_normals || !s.use_given_normals)
         normals = internal::feature_aware_normals<ConcurrencyTag>(geometry->cloud, *feature_neighborhood, normals, noise);
+      if (!user_normals) {
+        // Thin sheets: the spanning tree orients both sides alike, so the sides are
+        // found (internal/sheet_orientation.h) or taken from an earlier pass.
+        const std::vector<Vector>* earlier =
+          choose_parameter(get_parameter(np, EMD::internal_np::sheet_sides), static_cast<const std::vector<Vector>*>(nullptr));
+        if (earlier) {
+          if (earlier->size() == std::size_t(std::distance(points.begin(), points.end())))
+            sheet_sides = geometry->coincident.compact(std::vector<Vector>(*earlier));
+        } else {
+          // σ̂ for the gap: the one-sided noise (internal::one_sided_noise()), which the
+          // other layer does not widen (the plate at σ = h: 1.03 σ, against 1.76 σ for
+          // internal::sheet_noise()).
+          const double sigma = internal::one_sided_noise<ConcurrencyTag>(geometry->cloud, *feature_neighborhood, normals, 1.5 * noise);
+          sheet_sides = internal::detect_sheet_sides<ConcurrencyTag>(geometry->cloud, *feature_neighborhood, normals, 1.2 * sigma);
+        }
+        internal::orient_like_sheet_sides(normals, sheet_sides);
+      }
     }
     if (!progress.report(1.0))
       return false;
@@ -430,10 +462,12 @@ public:
     m_geometry = geometry;
     m_L.swap(L); // not an assignment: Eigen 3.4's SparseMatrix would copy
     m_normals = std::move(normals);
+    m_sheet_sides = std::move(sheet_sides);
     m_signal = std::move(f);
     m_structure_measure = std::move(D);
     // what the accessors return, one value per input point
     m_input_normals = geometry->coincident.any() ? geometry->coincident.expand(m_normals) : std::vector<Vector>();
+    m_input_sheet_sides = geometry->coincident.any() && !m_sheet_sides.empty() ? geometry->coincident.expand(m_sheet_sides) : std::vector<Vector>();
     m_input_signal = geometry->coincident.any() ? geometry->coincident.expand(m_signal) : std::vector<double>();
     m_input_structure_measure =
       geometry->coincident.any() ? geometry->coincident.expand(m_structure_measure) : std::vector<double>();
@@ -477,6 +511,13 @@ public:
   /// along a point's normal, of its neighbours of like normal from the level of its
   /// sheet, trimmed at 3σ and iterated to a fixed point); 0 when the operator is off.
   double noise_level() const { return m_noise; }
+
+  /// The sides of thin sheets, one per input point: where the point sees the other
+  /// side of a sheet a few spacings thick close along its normal, its normal
+  /// pointing away from it; elsewhere zero. Empty unless the feature-aware operator
+  /// estimated the normals (no `normal_map`). `CGAL::emd_smooth_point_set()` passes
+  /// the first pass's to the later ones (`sheet_sides`).
+  const std::vector<Vector>& sheet_sides() const { return coincident().any() ? m_input_sheet_sides : m_sheet_sides; }
   /// The mean nearest-neighbour distance h of the points.
   double spacing() const { return m_geometry ? m_geometry->spacing : 0.0; }
   /// The k nearest neighbours of point i. Throws `Invalid_input` if the decomposition
@@ -668,6 +709,7 @@ private:
   internal::Sp_row_matrix m_L;
   // over the distinct points (internal/coincident_points.h) ...
   std::vector<Vector> m_normals;
+  std::vector<Vector> m_sheet_sides, m_input_sheet_sides;
   std::vector<double> m_signal;
   std::vector<double> m_structure_measure;
   // ... and over the input points, when some coincide
