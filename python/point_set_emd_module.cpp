@@ -81,7 +81,12 @@ public:
     m_used.insert(name);
     if (!m_kw.contains(name) || m_kw[name].is_none())
       return std::nullopt;
-    return m_kw[name].cast<T>();
+    try {
+      return m_kw[name].cast<T>();
+    } catch (const py::cast_error&) {
+      throw py::type_error(std::string("keyword argument '") + name + "' has the wrong type (" +
+                           std::string(py::str(py::type::handle_of(m_kw[name]).attr("__name__"))) + ")");
+    }
   }
   void check_all_used(const char* function) const
   {
@@ -106,7 +111,8 @@ std::function<bool(double)> wrap_callback(const std::optional<py::function>& f)
   const py::function* p = &*f;
   return [p](double x) {
     py::gil_scoped_acquire gil;
-    return py::bool_((*p)(x)).cast<bool>();
+    const py::object r = (*p)(x);
+    return r.is_none() || py::bool_(r).cast<bool>(); // only a false value cancels, not None
   };
 }
 
@@ -191,7 +197,7 @@ py::dict decompose(const Array& points, unsigned int k, const py::kwargs& kwargs
 {
   Keywords kw(kwargs);
   const std::vector<Point> p = read_points(points);
-  const std::size_t imfs = kw.get<std::size_t>("number_of_imfs").value_or(10);
+  const std::size_t imfs = kw.get<std::size_t>("number_of_imfs").value_or(3);
   const bool feature_aware = kw.get<bool>("feature_aware_laplacian").value_or(false);
   const std::optional<py::function> callback = kw.get<py::function>("callback");
   kw.check_all_used("decompose");
@@ -290,12 +296,13 @@ PYBIND11_MODULE(_point_set_emd, m)
         "Keywords: number_of_imfs (len(phi)), callback.");
   m.def("decompose", &decompose, py::arg("points"), py::arg("k"),
         "Decomposes the Laplacian signal: a dict of signal (n), imfs (d, n), residue (n), "
-        "structure_measure (n) and normals (n, 3). Keywords: number_of_imfs (10), "
+        "structure_measure (n) and normals (n, 3). Keywords: number_of_imfs (3), "
         "feature_aware_laplacian (False), callback.");
   m.def("detect_feature_points", &detect_feature_points, py::arg("points"), py::arg("k"),
         "Indices of the feature points (CGAL::emd_detect_feature_points). Keywords: "
         "number_of_imfs (10), feature_threshold (4), min_structure_measure (0.05), callback.");
   m.def("tiled_smooth", &tiled_smooth, py::arg("points"), py::arg("k") = 15,
         "smooth() in spatial tiles with halos (CGAL::emd_smooth_point_set_in_tiles). "
-        "Keywords: tile_size (250000), halo_width (16 spacings), callback.");
+        "Keywords: tile_size (250000), halo_width (16 spacings), callback (called from the "
+        "worker threads, one call at a time).");
 }

@@ -262,6 +262,14 @@ static void sheet_sides()
   d.compute(pn, k, EMD::parameters::feature_aware_laplacian(true, CGAL::parameters::point_map(CGAL::First_of_pair_property_map<Point_with_normal>())
                      .normal_map(CGAL::Second_of_pair_property_map<Point_with_normal>())));
   check(d.sheet_sides().empty(), "  with the user's normals, no sides are estimated");
+  const std::vector<Eigen::Vector3d> five(5, Eigen::Vector3d::UnitZ());
+  bool thrown = false;
+  try {
+    d.compute(points_of(pn), k, EMD::parameters::sheet_sides(&five, EMD::parameters::feature_aware_laplacian(true)));
+  } catch (const EMD::Invalid_input& e) {
+    thrown = std::string(e.what()).find("sheet_sides") != std::string::npos;
+  }
+  check(thrown, "  sheet_sides of another size than the points: Invalid_input naming sheet_sides");
 }
 
 /// The plate 3 h thick at σ = 1 h, where a spanning tree orients both sides alike

@@ -85,6 +85,7 @@ def test_tiled_smooth_is_smooth_for_one_tile_and_close_for_several():
 
 def test_decompose_returns_an_exact_decomposition():
     p, _ = sphere(n=3000, sigma=0.5)
+    assert 1 <= emd.decompose(p, 15)["imfs"].shape[0] <= 3  # the C++ default, 3
     d = emd.decompose(p, 15, number_of_imfs=4)
     n = p.shape[0]
     assert d["signal"].shape == (n,) and d["residue"].shape == (n,)
@@ -134,6 +135,10 @@ def test_bad_parameters():
         emd.enhance(p, 15, [])
     with pytest.raises(TypeError, match="unexpected keyword argument 'number_of_imf'"):
         emd.smooth(p, 15, number_of_imf=2)
+    with pytest.raises(TypeError, match="'number_of_passes' has the wrong type"):
+        emd.smooth(p, 15, number_of_passes=-1)
+    with pytest.raises(ValueError, match="number_of_passes"):
+        emd.smooth(p, 15, number_of_passes=0)
 
 
 def test_callback_reports_progress_and_cancels():
@@ -143,6 +148,9 @@ def test_callback_reports_progress_and_cancels():
     assert seen and all(0.0 <= x <= 1.0 for x in seen) and seen[-1] == pytest.approx(1.0)
     with pytest.raises(emd.Cancelled):
         emd.smooth(p, 15, callback=lambda x: x < 0.3)
+    printed = []
+    emd.smooth(p, 15, number_of_passes=1, callback=printed.append)  # returns None: goes on
+    assert printed[-1] == pytest.approx(1.0)
 
 
 def test_the_gil_is_released():

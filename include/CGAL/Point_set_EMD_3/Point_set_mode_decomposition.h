@@ -323,7 +323,8 @@ public:
          \cgalParamDescription{the sides of thin sheets found by an earlier decomposition of the
                                same points, its `sheet_sides()`, used instead of finding them
                                again (`CGAL::Point_set_EMD_3::parameters::sheet_sides()`)}
-         \cgalParamType{`const std::vector<Eigen::Vector3d>*`, one vector per point (or null)}
+         \cgalParamType{`const std::vector<Eigen::Vector3d>*`, one vector per point, or empty
+                        (no sides), or null (find them); another size is an `Invalid_input`}
          \cgalParamDefault{found from the points}
          \cgalParamExtra{Used only with the feature-aware operator and without a `normal_map`.
                          `CGAL::emd_smooth_point_set()` passes the first pass's to the later
@@ -390,8 +391,12 @@ public:
         const std::vector<Vector>* earlier =
           choose_parameter(get_parameter(np, EMD::internal_np::sheet_sides), static_cast<const std::vector<Vector>*>(nullptr));
         if (earlier) {
-          if (earlier->size() == std::size_t(std::distance(points.begin(), points.end())))
+          // empty: the earlier decomposition found no sides
+          if (!earlier->empty()) {
+            if (earlier->size() != std::size_t(std::distance(points.begin(), points.end())))
+              throw Invalid_input("sheet_sides must hold one vector per point, or none");
             sheet_sides = geometry->coincident.compact(std::vector<Vector>(*earlier));
+          }
         } else {
           // σ̂ for the gap: the one-sided noise (internal::one_sided_noise()), which the
           // other layer does not widen (the plate at σ = h: 1.03 σ, against 1.76 σ for

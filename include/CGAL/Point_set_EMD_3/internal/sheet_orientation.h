@@ -173,7 +173,7 @@ std::vector<Vec3> detect_sheet_sides(const Local_points& cloud, const Neighborho
   for (int it = 0; it < 2; ++it) {
     for_each_index<ConcurrencyTag>(0, n, [&](std::size_t i) {
       double count = 0;
-      const double sum = score_sum(i, 1.0, -gap - std::numeric_limits<double>::min(), gap, count);
+      const double sum = score_sum(i, 1.0, std::nextafter(-gap, -std::numeric_limits<double>::infinity()), gap, count);
       next[i] = (score[i] + sum) / (1.0 + count);
     });
     score.swap(next);
