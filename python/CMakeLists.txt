@@ -11,7 +11,9 @@ target_link_libraries(_point_set_emd PRIVATE CGAL::Point_set_EMD_3)
 # The package directory in the build tree: the Python sources next to the module.
 set(package_dir ${CMAKE_CURRENT_BINARY_DIR}/point_set_emd)
 set_target_properties(_point_set_emd PROPERTIES LIBRARY_OUTPUT_DIRECTORY ${package_dir})
-configure_file(point_set_emd/__init__.py ${package_dir}/__init__.py COPYONLY)
+foreach(source __init__.py dask_smooth.py point_files.py)
+  configure_file(point_set_emd/${source} ${package_dir}/${source} COPYONLY)
+endforeach()
 if(BUILD_TESTING)
   add_test(NAME python_point_set_emd
            COMMAND ${PYTHON_EXECUTABLE} -m pytest -q -p no:cacheprovider ${CMAKE_CURRENT_SOURCE_DIR}/tests)

@@ -10,6 +10,7 @@
 #include <CGAL/emd_smooth_point_set.h>
 #include <CGAL/emd_smooth_point_set_in_tiles.h>
 
+#include <CGAL/Point_set_EMD_3/internal/tiles.h>
 #include <CGAL/Simple_cartesian.h>
 #include <CGAL/property_map.h>
 
@@ -17,6 +18,7 @@
 #include <pybind11/pybind11.h>
 #include <pybind11/stl.h>
 
+#include <cmath>
 #include <functional>
 #include <optional>
 #include <set>
@@ -270,6 +272,66 @@ Array tiled_smooth(const Array& points, unsigned int k, const py::kwargs& kwargs
   return to_array(p);
 }
 
+/// The tiles of `CGAL::emd_smooth_point_set_in_tiles()` for these points: a list of
+/// (indices of the tile's points with its halo, in the order it processes them, and
+/// which of them are its own), for a driver that runs the tiles elsewhere.
+py::list tile_plan(const Array& points, unsigned int k, const py::kwargs& kwargs)
+{
+  Keywords kw(kwargs);
+  const std::vector<Point> p = read_points(points);
+  const std::size_t tile_size = kw.get<std::size_t>("tile_size").value_or(250000);
+  std::optional<double> halo = kw.get<double>("halo_width");
+  kw.check_all_used("tile_plan");
+  std::vector<EMD::internal::Tile> tiles;
+  {
+    py::gil_scoped_release release;
+    EMD::internal::Local_points cloud = EMD::internal::read_points(p, CGAL::Identity_property_map<Point>());
+    EMD::internal::check_point_set(cloud, k);
+    const std::size_t least = std::max<std::size_t>(1000, 4 * (std::size_t(k) + 1));
+    if (tile_size < least)
+      throw EMD::Invalid_input("tile_size must be at least " + std::to_string(least));
+    if (halo && !(std::isfinite(*halo) && *halo > 0))
+      throw EMD::Invalid_input("halo_width must be finite and positive");
+    if (cloud.size() <= tile_size) {
+      EMD::internal::Tile all;
+      all.points.resize(cloud.size());
+      for (std::size_t i = 0; i < cloud.size(); ++i)
+        all.points[i] = i;
+      all.own.assign(cloud.size(), 1);
+      all.own_count = cloud.size();
+      tiles.push_back(std::move(all));
+    } else {
+      if (!halo)
+        halo = 16.0 * EMD::internal::sampled_mean_spacing(cloud.local, 20000); // as the C++ function
+      tiles = EMD::internal::make_tiles(cloud.local, tile_size, *halo);
+    }
+  }
+  py::list out;
+  for (const EMD::internal::Tile& t : tiles) {
+    py::array_t<std::int64_t> idx(py::ssize_t(t.points.size()));
+    std::copy(t.points.begin(), t.points.end(), idx.mutable_data());
+    py::array_t<bool> own(py::ssize_t(t.own.size()));
+    for (std::size_t a = 0; a < t.own.size(); ++a)
+      own.mutable_data()[a] = t.own[a] != 0;
+    out.append(py::make_tuple(idx, own));
+  }
+  return out;
+}
+
+/// One tile of `tile_plan()`, denoised as `CGAL::emd_smooth_point_set_in_tiles()`
+/// denoises it (sequentially, the defaults), so that a driver gets its result bitwise.
+Array smooth_tile(const Array& points, unsigned int k)
+{
+  std::vector<Point> p = read_points(points);
+  bool done = false;
+  {
+    py::gil_scoped_release release;
+    done = CGAL::emd_smooth_point_set<CGAL::Sequential_tag>(p, k);
+  }
+  require(done);
+  return to_array(p);
+}
+
 } // namespace
 
 PYBIND11_MODULE(_point_set_emd, m)
@@ -305,4 +367,9 @@ PYBIND11_MODULE(_point_set_emd, m)
         "smooth() in spatial tiles with halos (CGAL::emd_smooth_point_set_in_tiles). "
         "Keywords: tile_size (250000), halo_width (16 spacings), callback (called from the "
         "worker threads, one call at a time).");
+  m.def("tile_plan", &tile_plan, py::arg("points"), py::arg("k") = 15,
+        "The tiles of tiled_smooth(): a list of (indices, own) arrays, the indices of each tile's "
+        "points with its halo and which are its own. Keywords: tile_size, halo_width.");
+  m.def("smooth_tile", &smooth_tile, py::arg("points"), py::arg("k") = 15,
+        "One tile of tile_plan() denoised as tiled_smooth() denoises it.");
 }

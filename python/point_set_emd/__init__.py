@@ -7,6 +7,7 @@ raising `point_set_emd.Cancelled`, if it returns a false value other than None. 
 with the package's message; a numerical failure raises ArithmeticError.
 """
 from ._point_set_emd import (Cancelled, decompose, detect_feature_points, enhance, smooth,
-                             tiled_smooth)
+                             smooth_tile, tile_plan, tiled_smooth)
 
-__all__ = ["Cancelled", "decompose", "detect_feature_points", "enhance", "smooth", "tiled_smooth"]
+__all__ = ["Cancelled", "decompose", "detect_feature_points", "enhance", "smooth", "smooth_tile",
+           "tile_plan", "tiled_smooth"]
