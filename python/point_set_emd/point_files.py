@@ -92,6 +92,9 @@ def write_ply(path, points):
             f.write(("ply\nformat binary_little_endian 1.0\nelement vertex %d\n"
                      "property double x\nproperty double y\nproperty double z\nend_header\n" % len(points)).encode())
             points.tofile(f)
+        umask = os.umask(0)
+        os.umask(umask)
+        os.chmod(tmp, 0o666 & ~umask)  # as open() would create it, not mkstemp's 0600
         os.replace(tmp, path)
     except BaseException:
         if os.path.exists(tmp):
