@@ -256,7 +256,7 @@ Array tiled_smooth(const Array& points, unsigned int k, const py::kwargs& kwargs
 {
   Keywords kw(kwargs);
   std::vector<Point> p = read_points(points);
-  const std::size_t tile_size = kw.get<std::size_t>("tile_size").value_or(250000);
+  const std::size_t tile_size = kw.get<std::size_t>("tile_size").value_or(EMD::internal::default_tile_size);
   const std::optional<double> halo = kw.get<double>("halo_width");
   const std::optional<py::function> callback = kw.get<py::function>("callback");
   kw.check_all_used("tiled_smooth");
@@ -279,32 +279,22 @@ py::list tile_plan(const Array& points, unsigned int k, const py::kwargs& kwargs
 {
   Keywords kw(kwargs);
   const std::vector<Point> p = read_points(points);
-  const std::size_t tile_size = kw.get<std::size_t>("tile_size").value_or(250000);
-  std::optional<double> halo = kw.get<double>("halo_width");
+  const std::size_t tile_size = kw.get<std::size_t>("tile_size").value_or(EMD::internal::default_tile_size);
+  const std::optional<double> halo = kw.get<double>("halo_width");
   kw.check_all_used("tile_plan");
   std::vector<EMD::internal::Tile> tiles;
   {
     py::gil_scoped_release release;
     EMD::internal::Local_points cloud = EMD::internal::read_points(p, CGAL::Identity_property_map<Point>());
     EMD::internal::check_point_set(cloud, k);
-    const std::size_t least = std::max<std::size_t>(1000, 4 * (std::size_t(k) + 1));
-    if (tile_size < least)
-      throw EMD::Invalid_input("tile_size must be at least " + std::to_string(least));
-    if (halo && !(std::isfinite(*halo) && *halo > 0))
-      throw EMD::Invalid_input("halo_width must be finite and positive");
-    if (cloud.size() <= tile_size) {
-      EMD::internal::Tile all;
-      all.points.resize(cloud.size());
-      for (std::size_t i = 0; i < cloud.size(); ++i)
-        all.points[i] = i;
-      all.own.assign(cloud.size(), 1);
-      all.own_count = cloud.size();
-      tiles.push_back(std::move(all));
-    } else {
-      if (!halo)
-        halo = 16.0 * EMD::internal::sampled_mean_spacing(cloud.local, 20000); // as the C++ function
-      tiles = EMD::internal::make_tiles(cloud.local, tile_size, *halo);
-    }
+    // the checks and rules of emd_smooth_point_set_in_tiles()
+    EMD::internal::count_parameter(EMD::parameters::tile_size(double(tile_size)), EMD::internal_np::tile_size, "tile_size",
+                                   EMD::internal::default_tile_size, EMD::internal::least_tile_size(k),
+                                   EMD::internal::largest_tile_size);
+    const double halo_width =
+      halo ? EMD::internal::optional_positive_parameter(EMD::parameters::halo_width(*halo), EMD::internal_np::halo_width, "halo_width")
+           : 0.0;
+    tiles = EMD::internal::plan_tiles(cloud.local, tile_size, halo_width);
   }
   py::list out;
   for (const EMD::internal::Tile& t : tiles) {

@@ -132,20 +132,13 @@ bool emd_smooth_point_set_in_tiles(PointRange& points, unsigned int k,
   // The whole cloud is checked first: nothing is computed on bad input.
   EMD::internal::Local_points cloud = EMD::internal::read_points(points, point_map);
   EMD::internal::check_point_set(cloud, k);
-  const std::size_t tile_size = EMD::internal::count_parameter(
-    np, EMD::internal_np::tile_size, "tile_size", 250000, std::max<std::size_t>(1000, 4 * (std::size_t(k) + 1)),
-    std::size_t(std::numeric_limits<int>::max()));
-  double halo = EMD::internal::optional_positive_parameter(np, EMD::internal_np::halo_width, "halo_width");
+  const std::size_t tile_size =
+    EMD::internal::count_parameter(np, EMD::internal_np::tile_size, "tile_size", EMD::internal::default_tile_size,
+                                   EMD::internal::least_tile_size(k), EMD::internal::largest_tile_size);
+  const double halo = EMD::internal::optional_positive_parameter(np, EMD::internal_np::halo_width, "halo_width");
   if (cloud.size() <= tile_size)
     return emd_smooth_point_set<ConcurrencyTag>(points, k, np);
-
-  if (!(halo > 0)) {
-    const double h = EMD::internal::sampled_mean_spacing(cloud.local, 20000);
-    if (!(h > 0))
-      throw EMD::Invalid_input("emd_smooth_point_set_in_tiles: the mean spacing of the points is zero");
-    halo = 16.0 * h;
-  }
-  const std::vector<EMD::internal::Tile> tiles = EMD::internal::make_tiles(cloud.local, tile_size, halo);
+  const std::vector<EMD::internal::Tile> tiles = EMD::internal::plan_tiles(cloud.local, tile_size, halo);
   std::vector<EMD::internal::Vec3>().swap(cloud.local);
 
   // The points as they are read (not re-centred: one tile must be the untiled call),

@@ -11,6 +11,7 @@
 #include <CGAL/Point_set_EMD_3/parameters.h>
 #include <CGAL/Point_set_EMD_3/internal/concurrency.h>
 #include <CGAL/Point_set_EMD_3/internal/decomposition.h>
+#include <CGAL/Point_set_EMD_3/internal/decomposition_settings.h>
 #include <CGAL/Point_set_EMD_3/internal/envelope_solver.h>
 #include <CGAL/Point_set_EMD_3/internal/feature_normals.h>
 #include <CGAL/Point_set_EMD_3/internal/sheet_orientation.h>
@@ -348,7 +349,7 @@ public:
     using CGAL::parameters::get_parameter;
     typedef Point_set_processing_3_np_helper<PointRange, NamedParameters> NP_helper;
 
-    internal::Decomposition_settings s = read_settings(np);
+    internal::Decomposition_settings s = internal::read_decomposition_settings(np);
     const double alpha = internal::optional_positive_parameter(np, EMD::internal_np::alpha, "alpha");
     const double theta = internal::optional_positive_parameter(np, EMD::internal_np::theta, "theta");
     const double tau = choose_parameter(get_parameter(np, EMD::internal_np::tau), 0.1);
@@ -388,23 +389,10 @@ public:
       if (!user_normals) {
         // Thin sheets: the spanning tree orients both sides alike, so the sides are
         // found (internal/sheet_orientation.h) or taken from an earlier pass.
-        const std::vector<Vector>* earlier =
-          choose_parameter(get_parameter(np, EMD::internal_np::sheet_sides), static_cast<const std::vector<Vector>*>(nullptr));
-        if (earlier) {
-          // empty: the earlier decomposition found no sides
-          if (!earlier->empty()) {
-            if (earlier->size() != std::size_t(std::distance(points.begin(), points.end())))
-              throw Invalid_input("sheet_sides must hold one vector per point, or none");
-            sheet_sides = geometry->coincident.compact(std::vector<Vector>(*earlier));
-          }
-        } else {
-          // σ̂ for the gap: the one-sided noise (internal::one_sided_noise()), which the
-          // other layer does not widen (the plate at σ = h: 1.03 σ, against 1.76 σ for
-          // internal::sheet_noise()).
-          const double sigma = internal::one_sided_noise<ConcurrencyTag>(geometry->cloud, *feature_neighborhood, normals, 1.5 * noise);
-          sheet_sides = internal::detect_sheet_sides<ConcurrencyTag>(geometry->cloud, *feature_neighborhood, normals, 1.2 * sigma);
-        }
-        internal::orient_like_sheet_sides(normals, sheet_sides);
+        sheet_sides = internal::sheet_sides_of_pass<ConcurrencyTag>(
+          geometry->cloud, *feature_neighborhood, geometry->coincident, normals,
+          choose_parameter(get_parameter(np, EMD::internal_np::sheet_sides), static_cast<const std::vector<Vector>*>(nullptr)),
+          std::size_t(std::distance(points.begin(), points.end())), noise);
       }
     }
     if (!progress.report(1.0))
@@ -653,42 +641,6 @@ private:
       }
       m_delta = internal::laplacian_coordinates(m_geometry->cloud, m_L);
     }
-  }
-
-  template <typename NamedParameters>
-  static internal::Decomposition_settings read_settings(const NamedParameters& np)
-  {
-    namespace EMD = Point_set_EMD_3;
-    using CGAL::parameters::choose_parameter;
-    using CGAL::parameters::get_parameter;
-    internal::Decomposition_settings s;
-    s.algorithm = choose_parameter(get_parameter(np, EMD::internal_np::decomposition_algorithm),
-                                   Decomposition_algorithm::FEATURE_PRESERVING_EMD);
-    const bool fp = s.algorithm == Decomposition_algorithm::FEATURE_PRESERVING_EMD;
-    s.mean = choose_parameter(get_parameter(np, EMD::internal_np::mean_envelope),
-                              fp ? Mean_envelope::SHOCK_FILTER : Mean_envelope::AVERAGE);
-    s.number_of_imfs = internal::count_parameter(np, EMD::internal_np::number_of_imfs,
-                                                 "number_of_imfs", 3, 1, 1000);
-    s.sd_threshold = choose_parameter(get_parameter(np, EMD::internal_np::sd_threshold), 0.2);
-    s.max_sifting_iterations = internal::count_parameter(
-      np, EMD::internal_np::max_sifting_iterations, "max_sifting_iterations", 10, 1, 1000);
-    s.min_extrema = internal::count_parameter(np, EMD::internal_np::min_extrema, "min_extrema",
-                                              4, 2, std::size_t(1) << 40);
-    s.mu = choose_parameter(get_parameter(np, EMD::internal_np::mu), 0.1);
-    s.gamma = choose_parameter(get_parameter(np, EMD::internal_np::gamma), 6.0);
-    s.sign_smoothing_iterations = internal::count_parameter(
-      np, EMD::internal_np::sign_smoothing_iterations, "sign_smoothing_iterations", 10, 0, 1000);
-    s.solver_tolerance = choose_parameter(get_parameter(np, EMD::internal_np::solver_tolerance), 1e-6);
-    s.feature_aware_laplacian = choose_parameter(get_parameter(np, EMD::internal_np::feature_aware_laplacian), false);
-    s.noise_level = internal::optional_positive_parameter(np, EMD::internal_np::noise_level, "noise_level");
-    s.use_given_normals = choose_parameter(get_parameter(np, EMD::internal_np::use_given_normals), false);
-    if (!(s.sd_threshold > 0 && std::isfinite(s.sd_threshold)))
-      throw Invalid_input("sd_threshold must be finite and positive");
-    if (!(s.mu >= 0 && std::isfinite(s.mu)))
-      throw Invalid_input("mu must be finite and non-negative");
-    internal::check_positive_parameter(s.gamma, "gamma");
-    internal::check_positive_parameter(s.solver_tolerance, "solver_tolerance");
-    return s;
   }
 
   static double mean_abs_diagonal(const internal::Sp_row_matrix& L)

@@ -11,6 +11,7 @@
 #include <CGAL/Point_set_EMD_3/parameters.h>
 #include <CGAL/Point_set_EMD_3/internal/blas_threads.h>
 #include <CGAL/Point_set_EMD_3/internal/concurrency.h>
+#include <CGAL/Point_set_EMD_3/internal/decomposition_settings.h>
 #include <CGAL/Point_set_EMD_3/internal/envelope_solver.h>
 #include <CGAL/Point_set_EMD_3/internal/trace.h>
 #include <CGAL/Point_set_EMD_3/internal/point_cloud.h>
@@ -25,24 +26,6 @@
 namespace CGAL {
 namespace Point_set_EMD_3 {
 namespace internal {
-
-/// Settings of a decomposition, all scale-free (see `Point_set_mode_decomposition`).
-struct Decomposition_settings
-{
-  Decomposition_algorithm algorithm = Decomposition_algorithm::FEATURE_PRESERVING_EMD;
-  Mean_envelope mean = Mean_envelope::SHOCK_FILTER;
-  std::size_t number_of_imfs = 3;
-  double sd_threshold = 0.2;
-  std::size_t max_sifting_iterations = 10;
-  std::size_t min_extrema = 4;
-  double mu = 0.1;
-  double gamma = 6.0;
-  std::size_t sign_smoothing_iterations = 10;
-  double solver_tolerance = 1e-6;
-  bool feature_aware_laplacian = false; ///< the feature-aware operator of the denoising
-  double noise_level = 0; ///< σ of the offset gate, a length; 0: estimated
-  bool use_given_normals = false; ///< feature-aware operator: the user's normals as given
-};
 
 /// Local maxima and minima of `s` over the k-neighbourhood (Section 3.2).
 /// Ties are broken by index: values are compared as the pairs (s_i, -i), a strict

@@ -9,6 +9,8 @@
 #ifndef CGAL_POINT_SET_EMD_3_INTERNAL_SHEET_ORIENTATION_H
 #define CGAL_POINT_SET_EMD_3_INTERNAL_SHEET_ORIENTATION_H
 
+#include <CGAL/Point_set_EMD_3/exceptions.h>
+#include <CGAL/Point_set_EMD_3/internal/coincident_points.h>
 #include <CGAL/Point_set_EMD_3/internal/concurrency.h>
 #include <CGAL/Point_set_EMD_3/internal/feature_normals.h>
 #include <CGAL/Point_set_EMD_3/internal/point_cloud.h>
@@ -277,6 +279,32 @@ inline std::size_t orient_like_sheet_sides(std::vector<Vec3>& normals, const std
       ++flipped;
     }
   return flipped;
+}
+
+/// The sheet sides of a decomposition without the user's normals, and `normals` oriented
+/// along them. `earlier` is an earlier decomposition's `sheet_sides()` over the
+/// `input_size` input points (empty: it found none), or null to detect them here;
+/// `plane_noise` is `plane_fit_noise()`.
+template <typename ConcurrencyTag>
+std::vector<Vec3> sheet_sides_of_pass(const Local_points& cloud, const Neighborhood& nb, const Coincident_points& coincident,
+                                      std::vector<Vec3>& normals, const std::vector<Vec3>* earlier,
+                                      std::size_t input_size, double plane_noise)
+{
+  std::vector<Vec3> sides;
+  if (earlier) {
+    if (!earlier->empty()) {
+      if (earlier->size() != input_size)
+        throw Invalid_input("sheet_sides must hold one vector per point, or none");
+      sides = coincident.compact(std::vector<Vec3>(*earlier));
+    }
+  } else {
+    // σ̂ for the gap: the one-sided noise, which the other layer does not widen (the
+    // plate at σ = h: 1.03 σ, against 1.76 σ for sheet_noise()).
+    const double sigma = one_sided_noise<ConcurrencyTag>(cloud, nb, normals, 1.5 * plane_noise);
+    sides = detect_sheet_sides<ConcurrencyTag>(cloud, nb, normals, 1.2 * sigma);
+  }
+  orient_like_sheet_sides(normals, sides);
+  return sides;
 }
 
 } // namespace internal

@@ -9,6 +9,7 @@
 #ifndef CGAL_POINT_SET_EMD_3_INTERNAL_TILES_H
 #define CGAL_POINT_SET_EMD_3_INTERNAL_TILES_H
 
+#include <CGAL/Point_set_EMD_3/exceptions.h>
 #include <CGAL/Point_set_EMD_3/internal/point_cloud.h>
 
 #include <CGAL/Kd_tree.h>
@@ -184,6 +185,34 @@ inline std::vector<Tile> make_tiles(const std::vector<Vec3>& p, std::size_t max_
 }
 
 /// \endcond
+
+/// The tile sizes `emd_smooth_point_set_in_tiles()` accepts for k neighbours, and its default.
+inline std::size_t least_tile_size(unsigned int k) { return std::max<std::size_t>(1000, 4 * (std::size_t(k) + 1)); }
+constexpr std::size_t largest_tile_size = std::size_t(std::numeric_limits<int>::max());
+constexpr std::size_t default_tile_size = 250000;
+
+/// The tiles of `emd_smooth_point_set_in_tiles()` for a checked `tile_size`: one tile of all
+/// the points if they fit in one, else `make_tiles()` with `halo` (0: the default of 16 times
+/// the mean spacing, estimated on 20,000 points).
+inline std::vector<Tile> plan_tiles(const std::vector<Vec3>& p, std::size_t tile_size, double halo)
+{
+  if (p.size() <= tile_size) {
+    Tile all;
+    all.points.resize(p.size());
+    for (std::size_t i = 0; i < p.size(); ++i)
+      all.points[i] = i;
+    all.own.assign(p.size(), 1);
+    all.own_count = p.size();
+    return {std::move(all)};
+  }
+  if (!(halo > 0)) {
+    const double h = sampled_mean_spacing(p, 20000);
+    if (!(h > 0))
+      throw Invalid_input("emd_smooth_point_set_in_tiles: the mean spacing of the points is zero");
+    halo = 16.0 * h;
+  }
+  return make_tiles(p, tile_size, halo);
+}
 
 } // namespace internal
 } // namespace Point_set_EMD_3
