@@ -390,6 +390,53 @@ static void tiles()
   check(!done && calls >= 20 && kept == noisy, "  cancelled by the callback: false, points untouched", calls);
 }
 
+/// Heavy noise: the octahedron (109.5° edges) at σ = 2 h, k = 30, where the first pass
+/// reads σ ≥ 0.95 times the spacing and a fourth pass is run (emd_smooth_point_set.h),
+/// 20,000 points as in the benchmark.
+/// The benchmark's target there, overall and within 2 h of the edges: ≤ 0.9 × the best
+/// CGAL peer's. The fourth pass is checked bitwise against number_of_passes(4), the
+/// three of σ = 1 h against number_of_passes(3), and the advancement over four passes.
+static void heavy_noise()
+{
+  std::cout << "emd_smooth_point_set under heavy noise" << std::endl;
+  // the benchmark's size: at 8000 points the octahedron's faces are smaller against k = 30,
+  // and the same defaults give 0.95 x overall, 0.91 x at the edges (benchmark/README.md)
+  const std::size_t n = 20000;
+  const unsigned int kk = 30;
+  const cad::Shape octahedron = cad::octahedron();
+  const Cad_run r = cad_run(octahedron, n, 2.0, kk, false);
+  const double best_all = r.best_all(), best_band = r.best_band();
+  check(r.emd.all <= 0.9 * best_all, "  octahedron, sigma = 2 h: overall <= 0.9 x the best CGAL peer's (emd / best)",
+        r.emd.all / best_all);
+  check(r.emd.band <= 0.9 * best_band, "  octahedron, sigma = 2 h: edge band <= 0.9 x the best CGAL peer's (emd / best)",
+        r.emd.band / best_band);
+  const double h = octahedron.spacing(n);
+  for (double sigma : {1.0, 2.0}) {
+    std::vector<cad::V3> v, nv;
+    octahedron.sample(n, 77, v, nv);
+    Random rng(78);
+    std::vector<Point> noisy;
+    for (const cad::V3& q : v)
+      noisy.emplace_back(q.x() + rng.gaussian(sigma * h), q.y() + rng.gaussian(sigma * h), q.z() + rng.gaussian(sigma * h));
+    std::vector<Point> by_default = noisy, three = noisy, four = noisy;
+    std::vector<double> advancement;
+    CGAL::emd_smooth_point_set<Tag>(by_default, kk, CGAL::parameters::callback([&](double x) {
+                                      advancement.push_back(x);
+                                      return true;
+                                    }));
+    CGAL::emd_smooth_point_set<Tag>(three, kk, EMD::parameters::number_of_passes(3));
+    CGAL::emd_smooth_point_set<Tag>(four, kk, EMD::parameters::number_of_passes(4));
+    const std::string at = "  octahedron, sigma = " + std::to_string(sigma).substr(0, 3) + " h: ";
+    if (sigma > 1.5)
+      check(by_default == four && by_default != three, at + "the default runs 4 passes (bitwise)");
+    else
+      check(by_default == three && by_default != four, at + "the default runs 3 passes (bitwise)");
+    check(!advancement.empty() && std::is_sorted(advancement.begin(), advancement.end()) &&
+            advancement.front() >= 0 && advancement.back() == 1.0,
+          at + "the advancement rises from 0 to 1", advancement.empty() ? -1.0 : advancement.back());
+  }
+}
+
 int main()
 {
   std::cout << "emd_smooth_point_set (defaults) against CGAL::jet_smooth_point_set, k = 15"
@@ -410,6 +457,7 @@ int main()
     compare(sphere, sigma, false);
   }
   benchmark_targets();
+  heavy_noise();
   thin_plate_with_oriented_normals();
   sheet_sides();
   tiles();

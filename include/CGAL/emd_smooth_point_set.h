@@ -50,8 +50,12 @@ namespace CGAL {
      error moved the points more than the noise did. With the feature-aware
      operator, 0.5 → 0.25 lowered the edge error most; 0.15 was worse near edges.
    - the whole denoising (normals, D, L, decomposition, reconstruction) is run
-     `number_of_passes` (default 3) times, each pass on the output of the previous
-     one, as many point-set filters are iterated.
+     `number_of_passes` times, each pass on the output of the previous one, as many
+     point-set filters are iterated: 3, or 4 under heavy noise, where the first pass
+     finds the noise σ (`noise_level`) at least 0.95 times the mean spacing of the
+     points (σ ≥ 2 h or so). A fourth pass lowered the octahedron's error at σ = 2 h,
+     k = 30 from 0.60 h to 0.53 h (benchmark/README.md, "Heavy noise"); σ ≤ 1 h reads
+     σ ≤ 0.83 times the spacing, and keeps 3 passes.
    - `noise_level` (σ of the offset gate that keeps the far side of a thin sheet
      out of the operator): estimated on the first pass and kept for the later
      ones, whose points are smoother but whose sheets are as far apart.
@@ -120,7 +124,8 @@ namespace CGAL {
                              output of the previous one
                              (`CGAL::Point_set_EMD_3::parameters::number_of_passes()`)}
        \cgalParamType{a whole number in [1, 100]}
-       \cgalParamDefault{`3`}
+       \cgalParamDefault{`3`, or `4` where the first pass estimates the noise at 0.95 times the
+                         mean spacing of the points or more (with the feature-aware operator)}
      \cgalParamNEnd
 
      \cgalParamNBegin{number_of_imfs}
@@ -199,8 +204,10 @@ bool emd_smooth_point_set(PointRange& points, unsigned int k,
   typedef typename NP_helper::Point_map Point_map;
   typedef typename boost::property_traits<Point_map>::value_type Point;
   const Point_map point_map = NP_helper::get_point_map(points, np);
-  const std::size_t passes = EMD::internal::count_parameter(
+  std::size_t passes = EMD::internal::count_parameter(
     np, EMD::internal_np::number_of_passes, "number_of_passes", 3, 1, 100);
+  constexpr bool passes_given = !is_default_parameter<NamedParameters, EMD::internal_np::number_of_passes_t>::value;
+  const std::size_t planned_passes = passes;
 
   // Every pass works on a copy; the user's points are written once, at the end.
   std::vector<Point> current;
@@ -238,11 +245,15 @@ bool emd_smooth_point_set(PointRange& points, unsigned int k,
   auto run_passes = [&](const auto& base_np) {
     for (std::size_t pass = 0; pass < passes; ++pass) {
       // The decomposition reports the first 80 % of a pass, the reconstruction the rest.
+      // The advancement over the passes: the first takes 1 / planned_passes, the later
+      // ones share the rest (the heavy-noise pass is decided after the first).
+      auto advancement = [&, pass](double x) {
+        const double first = 1.0 / double(planned_passes);
+        return pass == 0 ? x * first : first + (1.0 - first) * (double(pass - 1) + x) / double(passes - 1);
+      };
       std::function<bool(double)> pass_callback;
       if (callback)
-        pass_callback = [&callback, pass, passes](double x) {
-          return callback((double(pass) + 0.8 * x) / double(passes));
-        };
+        pass_callback = [&callback, advancement](double x) { return callback(advancement(0.8 * x)); };
       EMD::Point_set_mode_decomposition<ConcurrencyTag> decomposition;
       const auto pass_np = EMD::parameters::number_of_imfs(imfs, EMD::parameters::tau(tau, EMD::parameters::feature_aware_laplacian(feature_operator, EMD::parameters::gamma(gamma, base_np.callback(pass_callback)))));
       const auto sides_np = EMD::parameters::sheet_sides(pass == 0 ? nullptr : &sheet_sides, pass_np);
@@ -252,15 +263,19 @@ bool emd_smooth_point_set(PointRange& points, unsigned int k,
         return false;
       if (!(noise > 0))
         noise = decomposition.noise_level();
-      if (pass == 0)
+      if (pass == 0) {
         sheet_sides = decomposition.sheet_sides();
+        // heavy noise: a fourth pass (see above)
+        if (!passes_given && feature_operator && decomposition.noise_level() >= 0.95 * decomposition.spacing())
+          passes = 4;
+      }
       const std::vector<Eigen::Vector3d> p = decomposition.reconstruct(decomposition.residue());
       for (std::size_t i = 0; i < p.size(); ++i) {
         if (!p[i].allFinite())
           throw EMD::Numerical_failure("a reconstructed position is not finite");
         current[i] = Point(p[i].x(), p[i].y(), p[i].z());
       }
-      if (callback && !callback(double(pass + 1) / double(passes)))
+      if (callback && !callback(advancement(1.0)))
         return false;
     }
     return true;
