@@ -303,7 +303,12 @@ static std::vector<Point> run_emd(std::vector<Point> p, unsigned k, bool algorit
     const std::size_t passes = s.emd_passes ? s.emd_passes : 3;
     const double tau = s.emd_tau > 0 ? s.emd_tau : algorithm_1 ? 0.5 : 0.25; // the package's defaults
     const std::size_t imfs = s.emd_imfs ? s.emd_imfs : 3;
-    CGAL::emd_smooth_point_set<Tag>(idx, k, EMD::parameters::number_of_passes(passes, EMD::parameters::tau(tau, EMD::parameters::number_of_imfs(imfs, np))));
+    const auto with = EMD::parameters::tau(tau, EMD::parameters::number_of_imfs(imfs, np));
+    // number_of_passes only when asked for: given, it turns off the heavy-noise fourth pass
+    if (s.emd_passes)
+      CGAL::emd_smooth_point_set<Tag>(idx, k, EMD::parameters::number_of_passes(passes, with));
+    else
+      CGAL::emd_smooth_point_set<Tag>(idx, k, with);
   } else {
     CGAL::emd_smooth_point_set<Tag>(idx, k, np);
   }

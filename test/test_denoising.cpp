@@ -395,7 +395,8 @@ static void tiles()
 /// 20,000 points as in the benchmark.
 /// The benchmark's target there, overall and within 2 h of the edges: ≤ 0.9 × the best
 /// CGAL peer's. The fourth pass is checked bitwise against number_of_passes(4), the
-/// three of σ = 1 h against number_of_passes(3), and the advancement over four passes.
+/// three of σ = 1 h against number_of_passes(3), and that the advancement reported to the
+/// callback never falls and ends at 1, with three passes and with four.
 static void heavy_noise()
 {
   std::cout << "emd_smooth_point_set under heavy noise" << std::endl;

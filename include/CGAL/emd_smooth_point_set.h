@@ -51,9 +51,9 @@ namespace CGAL {
      operator, 0.5 → 0.25 lowered the edge error most; 0.15 was worse near edges.
    - the whole denoising (normals, D, L, decomposition, reconstruction) is run
      `number_of_passes` times, each pass on the output of the previous one, as many
-     point-set filters are iterated: 3, or 4 under heavy noise, where the first pass
-     finds the noise σ (`noise_level`) at least 0.95 times the mean spacing of the
-     points (σ ≥ 2 h or so). A fourth pass lowered the octahedron's error at σ = 2 h,
+     point-set filters are iterated: 3, or 4 under heavy noise, where the noise σ
+     (`noise_level`, given or estimated on the first pass) is at least 0.95 times the
+     mean spacing of the points as the first pass finds it (σ ≥ 2 h or so). A fourth pass lowered the octahedron's error at σ = 2 h,
      k = 30 from 0.60 h to 0.53 h (benchmark/README.md, "Heavy noise"); σ ≤ 1 h reads
      σ ≤ 0.83 times the spacing, and keeps 3 passes.
    - `noise_level` (σ of the offset gate that keeps the far side of a thin sheet
@@ -124,8 +124,9 @@ namespace CGAL {
                              output of the previous one
                              (`CGAL::Point_set_EMD_3::parameters::number_of_passes()`)}
        \cgalParamType{a whole number in [1, 100]}
-       \cgalParamDefault{`3`, or `4` where the first pass estimates the noise at 0.95 times the
-                         mean spacing of the points or more (with the feature-aware operator)}
+       \cgalParamDefault{`3`, or `4` where the noise (`noise_level`, given or estimated on the
+                         first pass) is 0.95 times the mean spacing of the points or more (with
+                         the feature-aware operator)}
      \cgalParamNEnd
 
      \cgalParamNBegin{number_of_imfs}
