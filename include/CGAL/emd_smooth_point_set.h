@@ -53,9 +53,10 @@ namespace CGAL {
      `number_of_passes` times, each pass on the output of the previous one, as many
      point-set filters are iterated: 3, or 4 under heavy noise, where the noise σ
      (`noise_level`, given or estimated on the first pass) is at least 0.95 times the
-     mean spacing of the points as the first pass finds it (σ ≥ 2 h or so). A fourth pass lowered the octahedron's error at σ = 2 h,
-     k = 30 from 0.60 h to 0.53 h (benchmark/README.md, "Heavy noise"); σ ≤ 1 h reads
-     σ ≤ 0.83 times the spacing, and keeps 3 passes.
+     mean spacing of the points as the first pass finds it (σ ≥ 2 h or so). A fourth
+     pass lowered the octahedron's error at σ = 2 h, k = 30 from 0.60 h to 0.53 h
+     (benchmark/README.md, "Heavy noise"); σ ≤ 1 h reads σ ≤ 0.83 times the spacing,
+     and keeps 3 passes.
    - `noise_level` (σ of the offset gate that keeps the far side of a thin sheet
      out of the operator): estimated on the first pass and kept for the later
      ones, whose points are smoother but whose sheets are as far apart.

@@ -30,10 +30,13 @@ def _peak_rss_mib():
     return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
 
 
-def smooth_on_cluster(points, k, client, tile_points=250000, halo_width=None, retries=3, log=None):
-    """The tiled denoising of `points` ((n, 3) float64) with the tasks on `client`."""
+def smooth_on_cluster(points, k, client, tile_points=None, halo_width=None, retries=3, log=None):
+    """The tiled denoising of `points` ((n, 3) float64) with the tasks on `client`;
+    `tile_points` and `halo_width` None: tiled_smooth()'s defaults."""
     points = np.ascontiguousarray(points, dtype=np.float64)
-    kw = {"tile_size": tile_points}
+    kw = {}
+    if tile_points is not None:
+        kw["tile_size"] = tile_points
     if halo_width is not None:
         kw["halo_width"] = halo_width
     plan = _emd.tile_plan(points, k, **kw)
@@ -67,7 +70,8 @@ def main(argv=None):
     parser.add_argument("input", help="a .ply (binary or ASCII) or .xyz file")
     parser.add_argument("output", help="the denoised points, a binary PLY")
     parser.add_argument("--k", type=int, default=15, help="neighbours (default 15)")
-    parser.add_argument("--tile-points", type=int, default=250000, help="own points per tile (default 250000)")
+    parser.add_argument("--tile-points", type=int, default=None,
+                        help="own points per tile (default: tiled_smooth()'s)")
     parser.add_argument("--halo-width", type=float, default=None, help="halo, a length (default 16 spacings)")
     parser.add_argument("--scheduler", default=None, help="address of a dask scheduler (default: a LocalCluster)")
     parser.add_argument("--workers", type=int, default=2, help="LocalCluster workers (default 2)")
