@@ -360,17 +360,22 @@ public:
     std::vector<Vector> given = internal::given_normals(points, np);
 
     internal::Progress progress(internal::callback_parameter(np));
+    const bool feature_aware = s.algorithm == Decomposition_algorithm::FEATURE_PRESERVING_EMD;
+    const bool feature_operator = feature_aware && s.feature_aware_laplacian;
     auto geometry = std::make_shared<internal::Local_geometry>();
-    if (!internal::build_local_geometry<ConcurrencyTag>(std::move(cloud), k, *geometry, progress, 0.0, 0.1))
+    // the feature-aware normals' larger neighbourhoods, found in the same search
+    std::shared_ptr<internal::Neighborhood> feature_neighborhood;
+    if (feature_operator)
+      feature_neighborhood = std::make_shared<internal::Neighborhood>();
+    if (!internal::build_local_geometry<ConcurrencyTag>(std::move(cloud), k, *geometry, progress, 0.0, 0.1,
+                                                        feature_neighborhood.get(),
+                                                        internal::feature_neighborhood_size(k)))
       return false;
     const bool user_normals = !given.empty();
     // coincident points count once, with their first copy's normal
     std::vector<Vector> normals =
       internal::signal_normals<ConcurrencyTag>(geometry->coincident.compact(std::move(given)), *geometry);
-    const bool feature_aware = s.algorithm == Decomposition_algorithm::FEATURE_PRESERVING_EMD;
-    const bool feature_operator = feature_aware && s.feature_aware_laplacian;
     double noise = 0, gate_sigma = 0;
-    std::shared_ptr<internal::Neighborhood> feature_neighborhood;
     std::vector<Vector> sheet_sides;
     progress.enter_stage(0.1, 0.15);
     if (feature_operator) {
@@ -379,10 +384,6 @@ public:
       // their orientation, which a scanner knows, is what a spanning tree gets
       // wrong on thin sheets (benchmark/README.md, "Oriented normals and thin sheets").
       noise = internal::plane_fit_noise<ConcurrencyTag>(geometry->cloud, geometry->neighborhood);
-      feature_neighborhood = std::make_shared<internal::Neighborhood>();
-      const std::size_t kf = internal::feature_neighborhood_size(k, geometry->size());
-      if (!internal::compute_neighborhood<ConcurrencyTag>(geometry->cloud, unsigned(kf), *feature_neighborhood, progress))
-        return false;
       std::vector<double>().swap(feature_neighborhood->squared_distance); // only the indices are used
       if (!user_normals || !s.use_given_normals)
         normals = internal::feature_aware_normals<ConcurrencyTag>(geometry->cloud, *feature_neighborhood, normals, noise);

@@ -304,11 +304,12 @@ double sheet_noise(const Local_points& cloud, const Neighborhood& nb, const std:
 }
 
 /// Size of the neighbourhoods of `feature_aware_normals()`: 60 points, or k if
-/// larger, and fewer than the points. The votes need many neighbours of each face
-/// near an edge; the decomposition's k (15-30) is too few (benchmark/README.md).
-inline std::size_t feature_neighborhood_size(std::size_t k, std::size_t n)
+/// larger (and at most the other points: `build_local_geometry()` caps it). The
+/// votes need many neighbours of each face near an edge; the decomposition's k
+/// (15-30) is too few (benchmark/README.md).
+inline std::size_t feature_neighborhood_size(std::size_t k)
 {
-  return std::min(std::max<std::size_t>(k, 60), n - 1);
+  return std::max<std::size_t>(k, 60);
 }
 
 } // namespace internal

@@ -38,18 +38,31 @@ inline void check_distinct_points(const Local_points& distinct, const Coincident
 }
 
 /// Validates `cloud` (throws `Invalid_input`), merges its coincident points and
-/// computes the local geometry of the distinct ones.
+/// computes the local geometry of the distinct ones. If `wide` is given, it
+/// receives the min(`wide_k`, n - 1) nearest neighbours of the distinct points,
+/// and the k nearest are taken from them: one search instead of two (about 5 % of
+/// `emd_smooth_point_set()`'s time; benchmark/README.md).
 /// Returns false if cancelled.
 template <typename ConcurrencyTag>
 bool build_local_geometry(Local_points cloud, unsigned int k, Local_geometry& g,
-                          Progress& progress, double from = 0.0, double to = 1.0)
+                          Progress& progress, double from = 0.0, double to = 1.0,
+                          Neighborhood* wide = nullptr, std::size_t wide_k = 0)
 {
   check_point_set(cloud, k);
   g.coincident = merge_exact_duplicates(cloud);
   check_distinct_points(cloud, g.coincident, k);
   g.cloud = std::move(cloud);
   progress.enter_stage(from, from + 0.7 * (to - from));
-  if (!compute_neighborhood<ConcurrencyTag>(g.cloud, k, g.neighborhood, progress))
+  const auto neighborhoods = [&]() {
+    if (wide == nullptr)
+      return compute_neighborhood<ConcurrencyTag>(g.cloud, k, g.neighborhood, progress);
+    const std::size_t kw = std::min(std::max<std::size_t>(wide_k, k), g.cloud.size() - 1);
+    if (!compute_neighborhood<ConcurrencyTag>(g.cloud, unsigned(kw), *wide, progress))
+      return false;
+    nearest_neighbors_of(*wide, k, g.neighborhood);
+    return true;
+  };
+  if (!neighborhoods())
     return false;
   g.spacing = mean_spacing(g.neighborhood);
   // Points closer than 1e-9 h are merged too, and the neighbourhoods found again.
@@ -57,7 +70,7 @@ bool build_local_geometry(Local_points cloud, unsigned int k, Local_geometry& g,
   if (near.any()) {
     g.coincident.then(near);
     check_distinct_points(g.cloud, g.coincident, k);
-    if (!compute_neighborhood<ConcurrencyTag>(g.cloud, k, g.neighborhood, progress))
+    if (!neighborhoods())
       return false;
     g.spacing = mean_spacing(g.neighborhood);
   }

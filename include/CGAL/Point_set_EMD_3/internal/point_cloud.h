@@ -188,6 +188,22 @@ bool compute_neighborhood(const Local_points& cloud, unsigned int k, Neighborhoo
     progress);
 }
 
+/// The k nearest of the neighbours in `wide` (k <= wide.k): the lists
+/// `compute_neighborhood()` gives for k (up to the order of equidistant
+/// neighbours), without a second search.
+inline void nearest_neighbors_of(const Neighborhood& wide, std::size_t k, Neighborhood& nb)
+{
+  const std::size_t n = wide.size();
+  nb.k = k;
+  assign_on_huge_pages(nb.index, n * k, Neighbor_index(0));
+  assign_on_huge_pages(nb.squared_distance, n * k, 0.0);
+  for (std::size_t i = 0; i < n; ++i)
+    for (std::size_t a = 0; a < k; ++a) {
+      nb.index[i * k + a] = wide.neighbors(i)[a];
+      nb.squared_distance[i * k + a] = wide.squared_distances(i)[a];
+    }
+}
+
 /// Mean distance to the nearest neighbour: the "mean spacing" h from which the
 /// package's defaults derive (the paper's "mean nearest-neighbour distance").
 inline double mean_spacing(const Neighborhood& nb)
