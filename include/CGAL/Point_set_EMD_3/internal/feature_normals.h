@@ -9,6 +9,7 @@
 #define CGAL_POINT_SET_EMD_3_INTERNAL_FEATURE_NORMALS_H
 
 #include <CGAL/Point_set_EMD_3/internal/concurrency.h>
+#include <CGAL/Point_set_EMD_3/internal/gaussian_weights.h>
 #include <CGAL/Point_set_EMD_3/internal/local_geometry.h>
 #include <CGAL/Point_set_EMD_3/internal/point_cloud.h>
 
@@ -141,14 +142,19 @@ void filter_normals(const Local_points& cloud, const Neighborhood& nb, std::vect
   std::vector<Vec3> next(n);
   for (std::size_t it = 0; it < iterations; ++it) {
     for_each_index<ConcurrencyTag>(0, n, [&](std::size_t i) {
-      Vec3 sum = normals[i];
+      thread_local std::vector<double> w;
+      w.resize(k);
       for (std::size_t a = 0; a < k; ++a) {
         const std::size_t j = nb.neighbors(i)[a];
         const Vec3& m = normals[j];
         const double e = 1.0 - normals[i].dot(m);
         const double o = m.dot(cloud.local[i] - cloud.local[j]);
-        sum += std::exp(-e * e * inv - o * o * inv_o) * m;
+        w[a] = -e * e * inv - o * o * inv_o;
       }
+      exp_nonpositive(w.data(), w.data(), k);
+      Vec3 sum = normals[i];
+      for (std::size_t a = 0; a < k; ++a)
+        sum += w[a] * normals[nb.neighbors(i)[a]];
       const double len = sum.norm();
       next[i] = len > 0 ? Vec3(sum / len) : normals[i];
     });
@@ -177,35 +183,38 @@ void face_vote_normals(const Local_points& cloud, const Neighborhood& nb, std::v
     const Vec3& pi = cloud.local[i];
     // The floor lets the majority win where no plane passes near p_i (a point far
     // off the surface), instead of the point keeping whatever normal it had.
-    const auto vote = [&](std::size_t j) {
+    thread_local std::vector<double> votes;
+    votes.resize(k);
+    for (std::size_t a = 0; a < k; ++a) {
+      const std::size_t j = nb.neighbors(i)[a];
       const double o = normals[j].dot(pi - cloud.local[j]);
-      return std::exp(-o * o * inv) + 0.02;
-    };
+      votes[a] = -o * o * inv;
+    }
+    exp_nonpositive(votes.data(), votes.data(), k);
     double own = 0;
-    thread_local std::vector<std::size_t> other;
+    thread_local std::vector<std::size_t> other; // positions among the neighbours
     thread_local std::vector<char> taken;
     other.clear();
     for (std::size_t a = 0; a < k; ++a) {
-      const std::size_t j = nb.neighbors(i)[a];
-      if (std::abs(ni.dot(normals[j])) > c)
-        own += vote(j);
+      if (std::abs(ni.dot(normals[nb.neighbors(i)[a]])) > c)
+        own += votes[a] + 0.02;
       else
-        other.push_back(j);
+        other.push_back(a);
     }
     taken.assign(other.size(), 0);
     double best = own;
     for (std::size_t a = 0; a < other.size(); ++a) {
       if (taken[a])
         continue;
-      const Vec3& seed = normals[other[a]];
+      const Vec3& seed = normals[nb.neighbors(i)[other[a]]];
       double support = 0;
       Vec3 sum = Vec3::Zero();
       for (std::size_t b = a; b < other.size(); ++b) {
-        const Vec3& m = normals[other[b]];
+        const Vec3& m = normals[nb.neighbors(i)[other[b]]];
         if (taken[b] || std::abs(seed.dot(m)) <= c)
           continue;
         taken[b] = 1;
-        const double w = vote(other[b]);
+        const double w = votes[other[b]] + 0.02;
         support += w;
         sum += (seed.dot(m) < 0 ? -w : w) * m;
       }
