@@ -3,11 +3,14 @@
 // Foundation operators against ground truth and against CGAL: the Laplacian
 // (Eq. 4, 8) on planes and spheres at two densities, the structure measure
 // (Eq. 13-16) on planes and cubes, the sign of the signal (Eq. 2) on bumps, the
-// estimated normals against CGAL::jet_estimate_normals, and Sequential_tag
-// against Parallel_tag.
+// estimated normals against CGAL::jet_estimate_normals, Sequential_tag
+// against Parallel_tag, and two internal shortcuts against what they replace
+// (the k nearest neighbours taken from a wider search; exp of the Gaussian weights).
 
 #include "EMD_test_util.h"
 
+#include <CGAL/Point_set_EMD_3/internal/gaussian_weights.h>
+#include <CGAL/Point_set_EMD_3/internal/point_cloud.h>
 #include <CGAL/compute_laplacian_signal.h>
 #include <CGAL/compute_structure_measure.h>
 #include <CGAL/jet_estimate_normals.h>
@@ -255,6 +258,50 @@ static void test_sequential_equals_parallel()
 #endif
 }
 
+// The k nearest taken from the 60 nearest are the k nearest of a search for k
+// (random points: no ties), and exp_nonpositive() is std::exp within 1e-15 from 0
+// to -700, with no NaN out (NaN and -inf give a value in [0, 1e-300]).
+static void test_internal_shortcuts()
+{
+  std::cout << "Internal shortcuts against what they replace" << std::endl;
+  namespace I = EMD::internal;
+  I::Local_points cloud;
+  Random rng(7);
+  for (int i = 0; i < 3000; ++i)
+    cloud.local.emplace_back(rng.uniform(), rng.uniform(), 0.1 * rng.uniform());
+  I::Progress progress;
+  I::Neighborhood wide, direct, prefix;
+  I::compute_neighborhood<CGAL::Sequential_tag>(cloud, 60, wide, progress);
+  I::compute_neighborhood<CGAL::Sequential_tag>(cloud, k, direct, progress);
+  I::nearest_neighbors_of(wide, k, prefix);
+  check(prefix.k == k && prefix.index == direct.index && prefix.squared_distance == direct.squared_distance,
+        "the k nearest of the 60 nearest == the k nearest");
+
+  std::vector<double> x, y;
+  for (int a = 0; a <= 70000; ++a)
+    x.push_back(-0.01 * a - 1e-3 * rng.uniform());
+  x.push_back(0.0);
+  x.push_back(-0.0);
+  y.resize(x.size());
+  double worst = 0;
+  for (int build = 0; build < 2; ++build) { // the dispatched build, then the baseline one
+    if (build == 0)
+      I::exp_nonpositive(x.data(), y.data(), x.size());
+    else
+      I::exp_nonpositive_body(x.data(), y.data(), x.size());
+    for (std::size_t a = 0; a < x.size(); ++a)
+      worst = std::max(worst, std::abs(y[a] - std::exp(x[a])) / std::exp(x[a]));
+  }
+  check(worst < 1e-15 && y[y.size() - 1] == 1.0 && y[y.size() - 2] == 1.0,
+        "exp_nonpositive() == std::exp within 1e-15 (relative) on [-700, 0]", worst);
+  double odd[3] = {std::nan(""), -std::numeric_limits<double>::infinity(), -1e6};
+  I::exp_nonpositive(odd, odd, 3);
+  bool tiny = true;
+  for (double v : odd)
+    tiny = tiny && v >= 0 && v <= 1e-300;
+  check(tiny, "exp_nonpositive() of NaN, -inf and -1e6 lies in [0, 1e-300]");
+}
+
 int main()
 {
   test_laplacian_consistency();
@@ -262,5 +309,6 @@ int main()
   test_signal_sign();
   test_normals_against_jet();
   test_sequential_equals_parallel();
+  test_internal_shortcuts();
   return finish("test_operators");
 }
