@@ -14,6 +14,14 @@ set_target_properties(_point_set_emd PROPERTIES LIBRARY_OUTPUT_DIRECTORY ${packa
 foreach(source __init__.py dask_smooth.py point_files.py)
   configure_file(point_set_emd/${source} ${package_dir}/${source} COPYONLY)
 endforeach()
+# Installed as the package point_set_emd under the prefix, in Debian's layout
+# (lib/python3/dist-packages: on sys.path when the prefix is /usr; with another
+# prefix, put <prefix>/lib/python3/dist-packages on PYTHONPATH).
+set(POINT_SET_EMD_3_PYTHON_INSTALL_DIR lib/python3/dist-packages CACHE STRING
+    "Where cmake --install puts the Python package point_set_emd, relative to the prefix")
+install(TARGETS _point_set_emd LIBRARY DESTINATION ${POINT_SET_EMD_3_PYTHON_INSTALL_DIR}/point_set_emd)
+install(FILES point_set_emd/__init__.py point_set_emd/dask_smooth.py point_set_emd/point_files.py
+        DESTINATION ${POINT_SET_EMD_3_PYTHON_INSTALL_DIR}/point_set_emd)
 if(BUILD_TESTING)
   add_test(NAME python_point_set_emd
            COMMAND ${PYTHON_EXECUTABLE} -m pytest -q -p no:cacheprovider ${CMAKE_CURRENT_SOURCE_DIR}/tests)

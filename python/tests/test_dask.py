@@ -1,8 +1,9 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
 """The Dask driver (python3 -m point_set_emd.dask_smooth) against the in-process tiled
-denoising: bitwise the same result, also when a worker is killed during the run; and a
-failing run leaves no output file. About 120,000 points in 30,000-point tiles (the issue
-asks for about 1M; CI time), two single-threaded local workers."""
+denoising: bitwise the same result on about 1M points in the default tiles, also when a
+worker is killed during the run (on about 120,000 points in 30,000-point tiles, so that the
+kill lands inside a tile); and a failing run leaves no output file. Two single-threaded
+local workers."""
 import os
 import signal
 import subprocess
@@ -28,6 +29,15 @@ def cloud():
     return p, emd.tiled_smooth(p, 15, tile_size=TILE)
 
 
+def rms_to_cube(p):
+    """RMS distance to the surface of the cube [-0.5, 0.5]^3."""
+    a = np.abs(p) - 0.5
+    outside = np.linalg.norm(np.maximum(a, 0.0), axis=1)
+    inside = np.minimum(-a.max(axis=1), 0.5)
+    d = np.where(a.max(axis=1) > 0, outside, inside)
+    return float(np.sqrt(np.mean(d ** 2)))
+
+
 def run_driver(*args):
     # the workers inherit this environment, as a LocalCluster's do: OpenBLAS picks its
     # kernels from it (OPENBLAS_CORETYPE), and other kernels round differently
@@ -35,13 +45,19 @@ def run_driver(*args):
                           capture_output=True, text=True, env=dict(os.environ))
 
 
-def test_the_driver_gives_bitwise_the_tiled_result(cloud, tmp_path):
-    p, ref = cloud
-    assert len(emd.tile_plan(p, 15, tile_size=TILE)) >= 4
+def test_the_driver_gives_bitwise_the_tiled_result(tmp_path):
+    p, h = cube(n_side=408, sigma=0.5)  # 998,784 points; default tiles of 250,000
+    assert len(p) > 990000 and len(emd.tile_plan(p, 15)) == 4
+    ref = emd.tiled_smooth(p, 15)
     write_ply(str(tmp_path / "in.ply"), p)
-    r = run_driver(str(tmp_path / "in.ply"), str(tmp_path / "out.ply"), "--tile-points", str(TILE))
+    del p
+    r = run_driver(str(tmp_path / "in.ply"), str(tmp_path / "out.ply"), "--workers", "2")
     assert r.returncode == 0, r.stderr
-    assert np.array_equal(read_points(str(tmp_path / "out.ply")), ref)
+    out = read_points(str(tmp_path / "out.ply"))
+    assert np.array_equal(out, ref)
+    # the same bits, and a denoising: closer to the cube's surface than the input
+    noisy = read_points(str(tmp_path / "in.ply"))
+    assert rms_to_cube(out) < 0.5 * rms_to_cube(noisy)
 
 
 def test_a_killed_worker_does_not_change_the_result(cloud):
