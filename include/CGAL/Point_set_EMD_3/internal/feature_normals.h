@@ -228,6 +228,26 @@ void face_vote_normals(const Local_points& cloud, const Neighborhood& nb, std::v
   normals.swap(next);
 }
 
+/// The scatter of unoriented normals: the median over the points (every 7th) of
+/// the median angle between a point's normal and those of its 15 nearest
+/// neighbours. The shifted-neighbourhood normals of the fillet part read 1.6°,
+/// 3.4°, 7.3° and 11.4° at σ = 0.5, 1, 2 and 3 h.
+inline double normal_scatter(const Neighborhood& nb, const std::vector<Vec3>& normals)
+{
+  const std::size_t m = std::min<std::size_t>(15, nb.k);
+  std::vector<double> per_point, e(m);
+  for (std::size_t i = 0; i < normals.size(); i += 7) {
+    for (std::size_t a = 0; a < m; ++a)
+      e[a] = 1.0 - std::abs(normals[i].dot(normals[nb.neighbors(i)[a]]));
+    std::nth_element(e.begin(), e.begin() + std::ptrdiff_t(m / 2), e.end());
+    per_point.push_back(e[m / 2]);
+  }
+  if (per_point.empty() || m == 0)
+    return 0;
+  std::nth_element(per_point.begin(), per_point.begin() + std::ptrdiff_t(per_point.size() / 2), per_point.end());
+  return std::acos(std::clamp(1.0 - per_point[per_point.size() / 2], -1.0, 1.0));
+}
+
 /// The normals of the feature-aware operator, over the neighbourhoods `nb` (larger
 /// than the decomposition's: see `feature_neighborhood_size()`), starting from the
 /// oriented normals `oriented` and judged against the noise level `noise`:
@@ -236,6 +256,13 @@ void face_vote_normals(const Local_points& cloud, const Neighborhood& nb, std::v
 /// first: 100k points at 9.8-10.6x jet smoothing instead of 9.7x; three rounds: the
 /// capped cylinder of test_denoising at σ = 1 h lost to Algorithm 1 near its edges,
 /// 0.439 h against 0.432 h; benchmark/README.md.)
+///
+/// The filter's angular scale is 25° where the normals scatter by less than 5°, 30°
+/// (the votes' angle) elsewhere. At 30° a neighbour across a 45° edge keeps the
+/// weight exp(-2.4) = 0.09, and the filter blends the two faces of a 45° chamfer
+/// (fillet part, σ = 0.5 h, k = 30: edge band 0.192 h, 0.134 h at 25°); under
+/// heavy noise the sharper filter lost (octahedron, σ = 2 h, k = 30: 0.589 h against
+/// 0.534 h), hence 5°, between the scatter at σ = 1 h and 2 h (benchmark/README.md).
 template <typename ConcurrencyTag>
 std::vector<Vec3> feature_aware_normals(const Local_points& cloud, const Neighborhood& nb,
                                         const std::vector<Vec3>& oriented, double noise)
@@ -243,10 +270,12 @@ std::vector<Vec3> feature_aware_normals(const Local_points& cloud, const Neighbo
   const double angle = 30.0 * CGAL_PI / 180.0;
   const double s = noise > 0 ? noise : 1.0; // a noise-free cloud: any positive scale
   std::vector<Vec3> normals = shifted_neighborhood_normals<ConcurrencyTag>(cloud, nb, oriented);
-  filter_normals<ConcurrencyTag>(cloud, nb, normals, angle, 1.5 * s, 3);
+  const double filter_angle =
+    (normal_scatter(nb, normals) < 5.0 * CGAL_PI / 180.0 ? 25.0 : 30.0) * CGAL_PI / 180.0;
+  filter_normals<ConcurrencyTag>(cloud, nb, normals, filter_angle, 1.5 * s, 3);
   for (int round = 0; round < 5; ++round) {
     face_vote_normals<ConcurrencyTag>(cloud, nb, normals, angle, s);
-    filter_normals<ConcurrencyTag>(cloud, nb, normals, angle, 1.5 * s, 1);
+    filter_normals<ConcurrencyTag>(cloud, nb, normals, filter_angle, 1.5 * s, 1);
   }
   return normals;
 }
