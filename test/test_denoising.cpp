@@ -160,7 +160,8 @@ static Cad_run cad_run(const cad::Shape& shape, std::size_t n, double sigma, uns
 }
 
 /// The benchmark's targets at σ = 0.5 h and 1 h, k = 15 and 30, on the prism
-/// (60° and 150° edges), and on the thin plate at σ = 0.5 h.
+/// (60° and 150° edges), on the fillet part's 45° chamfer at σ = 0.5 h, and on the
+/// thin plate.
 static void benchmark_targets()
 {
   std::cout << "emd_smooth_point_set (defaults) on the benchmark's prism and thin plate" << std::endl;
@@ -183,6 +184,19 @@ static void benchmark_targets()
         check(r.emd.band <= 1.1 * band15, "  edge band at k = 30 within 10 % of k = 15 (k30 / k15)",
               r.emd.band / band15);
     }
+  }
+  // The fillet part's 45° chamfer at k = 30 (internal/feature_normals.h, the filter's
+  // 25° scale): with the filter at 30° this check failed, the edge band growing from
+  // 0.166 h at k = 15 to 0.202 h at k = 30 (1.22 x); now 0.165 / 0.146 h.
+  {
+    const cad::Shape part = cad::fillet_chamfer_part();
+    const Cad_run r15 = cad_run(part, 10000, 0.5, 15, false);
+    const Cad_run r30 = cad_run(part, 10000, 0.5, 30, false);
+    for (const Cad_run* r : {&r15, &r30})
+      check(r->emd.band <= 0.8 * r->best_band(), "  fillet part: edge band <= 0.8 x the best peer's (emd / best)",
+            r->emd.band / r->best_band());
+    check(r30.emd.band <= 1.1 * r15.emd.band, "  fillet part: edge band at k = 30 within 10 % of k = 15 (k30 / k15)",
+          r30.emd.band / r15.emd.band);
   }
   // Without normals: the sides of the sheet are found (internal/sheet_orientation.h).
   // Measured at 8000 points, three seeds, k = 15: 0.148 h at σ = 0.5 h (bilateral
