@@ -11,7 +11,8 @@ target_link_libraries(_point_set_emd PRIVATE CGAL::Point_set_EMD_3)
 # The package directory in the build tree: the Python sources next to the module.
 set(package_dir ${CMAKE_CURRENT_BINARY_DIR}/point_set_emd)
 set_target_properties(_point_set_emd PROPERTIES LIBRARY_OUTPUT_DIRECTORY ${package_dir})
-foreach(source __init__.py dask_smooth.py point_files.py)
+set(python_sources __init__.py dask_smooth.py point_files.py)
+foreach(source ${python_sources})
   configure_file(point_set_emd/${source} ${package_dir}/${source} COPYONLY)
 endforeach()
 # Installed as the package point_set_emd under the prefix, in Debian's layout
@@ -20,8 +21,8 @@ endforeach()
 set(POINT_SET_EMD_3_PYTHON_INSTALL_DIR lib/python3/dist-packages CACHE STRING
     "Where cmake --install puts the Python package point_set_emd, relative to the prefix")
 install(TARGETS _point_set_emd LIBRARY DESTINATION ${POINT_SET_EMD_3_PYTHON_INSTALL_DIR}/point_set_emd)
-install(FILES point_set_emd/__init__.py point_set_emd/dask_smooth.py point_set_emd/point_files.py
-        DESTINATION ${POINT_SET_EMD_3_PYTHON_INSTALL_DIR}/point_set_emd)
+list(TRANSFORM python_sources PREPEND point_set_emd/ OUTPUT_VARIABLE installed_sources)
+install(FILES ${installed_sources} DESTINATION ${POINT_SET_EMD_3_PYTHON_INSTALL_DIR}/point_set_emd)
 if(BUILD_TESTING)
   add_test(NAME python_point_set_emd
            COMMAND ${PYTHON_EXECUTABLE} -m pytest -q -p no:cacheprovider ${CMAKE_CURRENT_SOURCE_DIR}/tests)

@@ -164,7 +164,7 @@ static Cad_run cad_run(const cad::Shape& shape, std::size_t n, double sigma, uns
 /// thin plate.
 static void benchmark_targets()
 {
-  std::cout << "emd_smooth_point_set (defaults) on the benchmark's prism and thin plate" << std::endl;
+  std::cout << "emd_smooth_point_set (defaults) on the benchmark's prism, fillet part and thin plate" << std::endl;
   const std::size_t n = 8000;
   const cad::Shape prism = cad::prism();
   for (double sigma : {0.5, 1.0}) {

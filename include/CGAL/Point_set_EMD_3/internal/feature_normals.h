@@ -181,8 +181,6 @@ void face_vote_normals(const Local_points& cloud, const Neighborhood& nb, std::v
   for_each_index<ConcurrencyTag>(0, n, [&](std::size_t i) {
     const Vec3& ni = normals[i];
     const Vec3& pi = cloud.local[i];
-    // The floor lets the majority win where no plane passes near p_i (a point far
-    // off the surface), instead of the point keeping whatever normal it had.
     thread_local std::vector<double> votes;
     votes.resize(k);
     for (std::size_t a = 0; a < k; ++a) {
@@ -191,13 +189,17 @@ void face_vote_normals(const Local_points& cloud, const Neighborhood& nb, std::v
       votes[a] = -o * o * inv;
     }
     exp_nonpositive(votes.data(), votes.data(), k);
+    // The floor lets the majority win where no plane passes near p_i (a point far
+    // off the surface), instead of the point keeping whatever normal it had.
+    for (double& v : votes)
+      v += 0.02;
     double own = 0;
     thread_local std::vector<std::size_t> other; // positions among the neighbours
     thread_local std::vector<char> taken;
     other.clear();
     for (std::size_t a = 0; a < k; ++a) {
       if (std::abs(ni.dot(normals[nb.neighbors(i)[a]])) > c)
-        own += votes[a] + 0.02;
+        own += votes[a];
       else
         other.push_back(a);
     }
@@ -214,7 +216,7 @@ void face_vote_normals(const Local_points& cloud, const Neighborhood& nb, std::v
         if (taken[b] || std::abs(seed.dot(m)) <= c)
           continue;
         taken[b] = 1;
-        const double w = votes[other[b]] + 0.02;
+        const double w = votes[other[b]];
         support += w;
         sum += (seed.dot(m) < 0 ? -w : w) * m;
       }
