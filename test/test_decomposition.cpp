@@ -152,6 +152,17 @@ static void test_cancel_and_bad_input()
     }
     check(thrown && before == c.points, "noise_level <= 0 or NaN: Invalid_input, points unchanged", bad);
   }
+  for (double bad : {-1.0, 91.0, std::nan("")}) {
+    thrown = false;
+    try {
+      CGAL::emd_smooth_point_set<CGAL::Sequential_tag>(c.indices, k,
+                                                       EMD::parameters::normal_filter_angle(bad, CGAL::parameters::point_map(c.point_map())));
+    } catch (const EMD::Invalid_input& e) {
+      thrown = true;
+      std::cout << "    (" << e.what() << ")" << std::endl;
+    }
+    check(thrown && before == c.points, "normal_filter_angle outside [0, 90] or NaN: Invalid_input, points unchanged", bad);
+  }
 }
 
 // The noise level of the feature-aware operator against the σ of the noise added to
@@ -181,11 +192,37 @@ static void test_noise_level()
   check(d.noise_level() == 0.0123, "  the user's noise_level is the one used");
 }
 
+// The angle of the feature-aware normals' filter: the tier of the normals' scatter
+// (internal::default_normal_filter_angle()) on a noisy plane, 20° at σ = 0.25 h and
+// 30° at σ = 3 h; the user's when given; none with Algorithm 1.
+static void test_normal_filter_angle()
+{
+  std::cout << "Angle of the feature-aware normals' filter" << std::endl;
+  const double spacing = 0.02;
+  for (double sigma_in_h : {0.25, 3.0}) {
+    std::vector<Point_with_normal> pwn = sample_plane_grid(60, 60, spacing, 1.0, 5);
+    add_gaussian_noise(pwn, sigma_in_h * spacing, 9);
+    Indexed_cloud c(pwn);
+    EMD::Point_set_mode_decomposition<CGAL::Sequential_tag> d;
+    d.compute(c.indices, k, EMD::parameters::feature_aware_laplacian(true, CGAL::parameters::point_map(c.point_map())));
+    const double expected = sigma_in_h < 1 ? 20.0 : 30.0;
+    check(d.normal_filter_angle() == expected, "  sigma = " + std::to_string(sigma_in_h) + " h: angle (degrees)",
+          d.normal_filter_angle());
+    EMD::Point_set_mode_decomposition<CGAL::Sequential_tag> given;
+    given.compute(c.indices, k, EMD::parameters::normal_filter_angle(12.5, EMD::parameters::feature_aware_laplacian(true, CGAL::parameters::point_map(c.point_map()))));
+    check(given.normal_filter_angle() == 12.5, "  the user's angle is the one used", given.normal_filter_angle());
+    EMD::Point_set_mode_decomposition<CGAL::Sequential_tag> alg1;
+    alg1.compute(c.indices, k, EMD::parameters::decomposition_algorithm(EMD::Decomposition_algorithm::MESH_FREE_EMD, CGAL::parameters::point_map(c.point_map())));
+    check(alg1.normal_filter_angle() == 0, "  Algorithm 1: no filter (0)", alg1.normal_filter_angle());
+  }
+}
+
 int main()
 {
   test_exactness_and_reconstruction();
   test_enhancement_energy();
   test_cancel_and_bad_input();
   test_noise_level();
+  test_normal_filter_angle();
   return finish("test_decomposition");
 }

@@ -121,7 +121,10 @@ struct Cad_run
 static double median3(double a, double b, double c) { return std::max(std::min(a, b), std::min(std::max(a, b), c)); }
 
 /// Medians over three noise seeds of every method's errors.
-static Cad_run cad_run(const cad::Shape& shape, std::size_t n, double sigma, unsigned int kk, bool alg1)
+/// `filter_angle` > 0: the normals' filter of emd_smooth_point_set at that angle
+/// (degrees) instead of its default.
+static Cad_run cad_run(const cad::Shape& shape, std::size_t n, double sigma, unsigned int kk, bool alg1,
+                       double filter_angle = 0)
 {
   const double h = shape.spacing(n);
   std::vector<Cad_run> runs;
@@ -135,7 +138,10 @@ static Cad_run cad_run(const cad::Shape& shape, std::size_t n, double sigma, uns
                          q.z() + rng.gaussian(sigma * h));
     std::vector<Point> jet = noisy, emd = noisy, a1 = noisy;
     CGAL::jet_smooth_point_set<Tag>(jet, kk);
-    CGAL::emd_smooth_point_set<Tag>(emd, kk);
+    if (filter_angle > 0)
+      CGAL::emd_smooth_point_set<Tag>(emd, kk, EMD::parameters::normal_filter_angle(filter_angle));
+    else
+      CGAL::emd_smooth_point_set<Tag>(emd, kk);
     Cad_run r{cad_rms(shape, noisy, h), cad_rms(shape, jet, h), cad_rms(shape, bilateral(noisy, kk), h), cad_rms(shape, emd, h), {std::nan(""), std::nan("")}};
     if (alg1) {
       CGAL::emd_smooth_point_set<Tag>(a1, kk,
@@ -160,8 +166,8 @@ static Cad_run cad_run(const cad::Shape& shape, std::size_t n, double sigma, uns
 }
 
 /// The benchmark's targets at σ = 0.5 h and 1 h, k = 15 and 30, on the prism
-/// (60° and 150° edges), on the fillet part's 45° chamfer at σ = 0.5 h, and on the
-/// thin plate.
+/// (60° and 150° edges), on the fillet part's 45° chamfer at σ = 0.5 h and 1 h, and
+/// on the thin plate.
 static void benchmark_targets()
 {
   std::cout << "emd_smooth_point_set (defaults) on the benchmark's prism, fillet part and thin plate" << std::endl;
@@ -186,8 +192,8 @@ static void benchmark_targets()
     }
   }
   // The fillet part's 45° chamfer at k = 30 (internal/feature_normals.h, the filter's
-  // 25° scale): with the filter at 30° this check failed, the edge band growing from
-  // 0.166 h at k = 15 to 0.202 h at k = 30 (1.22 x); now 0.165 / 0.146 h.
+  // 20° or 25° scale): with the filter at 30° this check failed, the edge band growing from
+  // 0.166 h at k = 15 to 0.202 h at k = 30 (1.22 x); 0.165 / 0.146 h at 25°, now 0.161 / 0.147 h.
   {
     const cad::Shape part = cad::fillet_chamfer_part();
     const Cad_run r15 = cad_run(part, 10000, 0.5, 15, false);
@@ -197,6 +203,17 @@ static void benchmark_targets()
             r->emd.band / r->best_band());
     check(r30.emd.band <= 1.1 * r15.emd.band, "  fillet part: edge band at k = 30 within 10 % of k = 15 (k30 / k15)",
           r30.emd.band / r15.emd.band);
+  }
+  // At σ = 1 h (the normals scatter by 3.4°), k = 30: the filter's 20° tier. With the
+  // filter at 25° (the default before; the second run) the chamfer was rounded.
+  {
+    const cad::Shape part = cad::fillet_chamfer_part();
+    const Cad_run r = cad_run(part, 10000, 1.0, 30, false);
+    const Cad_run r25 = cad_run(part, 10000, 1.0, 30, false, 25.0);
+    check(r.emd.band <= 0.8 * r.best_band(), "  fillet part, sigma = 1 h, k = 30: edge band <= 0.8 x the best peer's (emd / best)",
+          r.emd.band / r.best_band());
+    check(r.emd.band < r25.emd.band, "  fillet part, sigma = 1 h, k = 30: the default filter beats 25 degrees (default / 25)",
+          r.emd.band / r25.emd.band);
   }
   // Without normals: the sides of the sheet are found (internal/sheet_orientation.h).
   // Measured at 8000 points, three seeds, k = 15: 0.148 h at σ = 0.5 h (bilateral

@@ -15,6 +15,7 @@
 
 #include <Eigen/Core>
 
+#include <algorithm>
 #include <functional>
 #include <type_traits>
 #include <vector>
@@ -60,6 +61,11 @@ namespace CGAL {
    - `noise_level` (σ of the offset gate that keeps the far side of a thin sheet
      out of the operator): estimated on the first pass and kept for the later
      ones, whose points are smoother but whose sheets are as far apart.
+   - `normal_filter_angle` (the angular scale of the feature-aware normals' filter):
+     chosen on the first pass from the scatter of its normals (20°, 25° or 30°) and
+     passed to the later ones at most 25°: their smoother points would read as less
+     noisy than the input is. On the fillet part's 45° chamfer at σ = 1 h, k = 30,
+     the edge band went from 0.323 h (25°) to 0.253 h (20°).
    - `gamma` (Eq. 21) = 3 instead of 6: with noise of the order of the spacing the
      lower envelope followed at a convex edge (Eq. 22) lies on the noise minima, so a
      sharper shock pushes edge points outwards by a fraction of σ.
@@ -182,6 +188,16 @@ namespace CGAL {
                          and kept for the later passes}
        \cgalParamExtra{Used only with the feature-aware operator.}
      \cgalParamNEnd
+
+     \cgalParamNBegin{normal_filter_angle}
+       \cgalParamDescription{the angular scale, in degrees, of the filter of the feature-aware
+                             normals (`CGAL::Point_set_EMD_3::parameters::normal_filter_angle()`)}
+       \cgalParamType{`double`, in [0, 90]}
+       \cgalParamDefault{0: chosen on the first pass from the scatter of its normals, as
+                         `Point_set_EMD_3::Point_set_mode_decomposition::compute()` chooses it,
+                         and at most 25° on the later passes}
+       \cgalParamExtra{Used only with the feature-aware operator, when it estimates normals.}
+     \cgalParamNEnd
    \cgalNamedParamsEnd
 
    \return `true` on completion, `false` if the callback cancelled; then the points are
@@ -244,6 +260,10 @@ bool emd_smooth_point_set(PointRange& points, unsigned int k,
 
   // The sides of thin sheets found by the first pass, for the later ones.
   std::vector<Eigen::Vector3d> sheet_sides;
+  // The normals' filter: the user's angle, else the first pass's choice from the
+  // scatter of its normals, at most 25° on the later passes (see above).
+  double filter_angle = choose_parameter(get_parameter(np, EMD::internal_np::normal_filter_angle), 0.0);
+  const bool filter_angle_given = filter_angle > 0;
   auto run_passes = [&](const auto& base_np) {
     for (std::size_t pass = 0; pass < passes; ++pass) {
       // The decomposition reports the first 80 % of a pass, the reconstruction the rest.
@@ -258,7 +278,8 @@ bool emd_smooth_point_set(PointRange& points, unsigned int k,
         pass_callback = [&callback, advancement](double x) { return callback(advancement(0.8 * x)); };
       EMD::Point_set_mode_decomposition<ConcurrencyTag> decomposition;
       const auto pass_np = EMD::parameters::number_of_imfs(imfs, EMD::parameters::tau(tau, EMD::parameters::feature_aware_laplacian(feature_operator, EMD::parameters::gamma(gamma, base_np.callback(pass_callback)))));
-      const auto sides_np = EMD::parameters::sheet_sides(pass == 0 ? nullptr : &sheet_sides, pass_np);
+      const auto sides_np = EMD::parameters::sheet_sides(
+        pass == 0 ? nullptr : &sheet_sides, EMD::parameters::normal_filter_angle(filter_angle, pass_np));
       const bool done = noise > 0 ? decomposition.compute(indices, k, EMD::parameters::noise_level(noise, sides_np))
                                   : decomposition.compute(indices, k, sides_np);
       if (!done)
@@ -267,6 +288,8 @@ bool emd_smooth_point_set(PointRange& points, unsigned int k,
         noise = decomposition.noise_level();
       if (pass == 0) {
         sheet_sides = decomposition.sheet_sides();
+        if (!filter_angle_given)
+          filter_angle = std::min(decomposition.normal_filter_angle(), 25.0);
         // heavy noise: a fourth pass (see above)
         if (!passes_given && feature_operator && decomposition.noise_level() >= 0.95 * decomposition.spacing())
           passes = 4;

@@ -320,6 +320,20 @@ public:
          \cgalParamExtra{Used only with the feature-aware operator.}
        \cgalParamNEnd
 
+       \cgalParamNBegin{normal_filter_angle}
+         \cgalParamDescription{the angular scale of the filter of the feature-aware normals, in
+                               degrees: a neighbour whose normal lies this far from the point's
+                               keeps the weight exp(-1/2) (`CGAL::Point_set_EMD_3::parameters::normal_filter_angle()`)}
+         \cgalParamType{`double`, in [0, 90]; 0 is the default}
+         \cgalParamDefault{0: from the scatter of the normals (the median angle between neighbours'
+                           normals): 20° below 4°, 25° below 5°, 30° above (a sharper filter keeps
+                           the faces of shallow edges apart; under heavy noise it keeps the noise);
+                           the value used is returned by `normal_filter_angle()`}
+         \cgalParamExtra{Used only with the feature-aware operator, when it estimates normals.
+                         `CGAL::emd_smooth_point_set()` passes the first pass's, at most 25°, to
+                         the later passes, whose smoother points understate the noise.}
+       \cgalParamNEnd
+
        \cgalParamNBegin{sheet_sides}
          \cgalParamDescription{the sides of thin sheets found by an earlier decomposition of the
                                same points, its `sheet_sides()`, used instead of finding them
@@ -375,7 +389,7 @@ public:
     // coincident points count once, with their first copy's normal
     std::vector<Vector> normals =
       internal::signal_normals<ConcurrencyTag>(geometry->coincident.compact(std::move(given)), *geometry);
-    double noise = 0, gate_sigma = 0;
+    double noise = 0, gate_sigma = 0, filter_angle = 0;
     std::vector<Vector> sheet_sides;
     progress.enter_stage(0.1, 0.15);
     if (feature_operator) {
@@ -386,7 +400,8 @@ public:
       noise = internal::plane_fit_noise<ConcurrencyTag>(geometry->cloud, geometry->neighborhood);
       std::vector<double>().swap(feature_neighborhood->squared_distance); // only the indices are used
       if (!user_normals || !s.use_given_normals)
-        normals = internal::feature_aware_normals<ConcurrencyTag>(geometry->cloud, *feature_neighborhood, normals, noise);
+        normals = internal::feature_aware_normals<ConcurrencyTag>(geometry->cloud, *feature_neighborhood, normals, noise,
+                                                                  s.normal_filter_angle, &filter_angle);
       if (!user_normals) {
         // Thin sheets: the spanning tree orients both sides alike, so the sides are
         // found (internal/sheet_orientation.h) or taken from an earlier pass.
@@ -470,6 +485,7 @@ public:
     m_feature_operator = feature_operator;
     m_feature_neighborhood = std::move(feature_neighborhood);
     m_noise = gate_sigma;
+    m_normal_filter_angle = filter_angle;
     m_reconstruction.reset();
     m_last_displacement.resize(0, 3);
     return true;
@@ -505,6 +521,10 @@ public:
   /// along a point's normal, of its neighbours of like normal from the level of its
   /// sheet, trimmed at 3σ and iterated to a fixed point); 0 when the operator is off.
   double noise_level() const { return m_noise; }
+  /// The angular scale, in degrees, of the filter of the feature-aware normals: the
+  /// user's `normal_filter_angle`, or the one chosen from the normals' scatter; 0 when
+  /// the operator did not estimate normals (it is off, or `use_given_normals`).
+  double normal_filter_angle() const { return m_normal_filter_angle; }
 
   /// The sides of thin sheets, one per input point: where the point sees the other
   /// side of a sheet a few spacings thick close along its normal, its normal
@@ -679,6 +699,7 @@ private:
   bool m_feature_operator = false;
   std::shared_ptr<internal::Neighborhood> m_feature_neighborhood;
   double m_noise = 0;
+  double m_normal_filter_angle = 0;
   std::unique_ptr<internal::Reconstruction_solver> m_reconstruction;
   std::vector<Vector> m_delta;
   Eigen::MatrixXd m_last_displacement;

@@ -74,6 +74,7 @@ CGAL_EMD_TAG(min_structure_measure)
 CGAL_EMD_TAG(tile_size)
 CGAL_EMD_TAG(halo_width)
 CGAL_EMD_TAG(sheet_sides)
+CGAL_EMD_TAG(normal_filter_angle)
 #undef CGAL_EMD_TAG
 } // namespace internal_np
 
@@ -130,6 +131,7 @@ CGAL_EMD_PARAMETER(use_given_normals) ///< feature-aware operator: the `normal_m
 CGAL_EMD_PARAMETER(min_structure_measure) ///< feature points: least structure measure D (Eq. 16), in [0, 1]
 CGAL_EMD_PARAMETER(tile_size) ///< `CGAL::emd_smooth_point_set_in_tiles()`: most own points of a tile
 CGAL_EMD_PARAMETER(halo_width) ///< `CGAL::emd_smooth_point_set_in_tiles()`: reach of a tile around its cell, a length
+CGAL_EMD_PARAMETER(normal_filter_angle) ///< feature-aware operator: the angular scale of the normals' filter, in degrees (default 0: from the normals' scatter)
 CGAL_EMD_PARAMETER(sheet_sides) ///< the sides of thin sheets found by an earlier decomposition (`const std::vector<Eigen::Vector3d>*`, see `Point_set_mode_decomposition::sheet_sides()`)
 /// @}
 #undef CGAL_EMD_PARAMETER

@@ -35,6 +35,7 @@ struct Decomposition_settings
   bool feature_aware_laplacian = false; ///< the feature-aware operator of the denoising
   double noise_level = 0; ///< σ of the offset gate, a length; 0: estimated
   bool use_given_normals = false; ///< feature-aware operator: the user's normals as given
+  double normal_filter_angle = 0; ///< feature-aware normals' filter, degrees; 0: from the scatter
 };
 
 /// The settings of `compute()`'s named parameters; throws `Invalid_input` on a bad value.
@@ -62,6 +63,9 @@ Decomposition_settings read_decomposition_settings(const NamedParameters& np)
   s.feature_aware_laplacian = choose_parameter(get_parameter(np, internal_np::feature_aware_laplacian), false);
   s.noise_level = optional_positive_parameter(np, internal_np::noise_level, "noise_level");
   s.use_given_normals = choose_parameter(get_parameter(np, internal_np::use_given_normals), false);
+  s.normal_filter_angle = double(choose_parameter(get_parameter(np, internal_np::normal_filter_angle), 0.0));
+  if (!(s.normal_filter_angle >= 0 && s.normal_filter_angle <= 90))
+    throw Invalid_input("normal_filter_angle must be an angle in degrees in [0, 90] (0: from the normals' scatter)");
   if (!(s.sd_threshold > 0 && std::isfinite(s.sd_threshold)))
     throw Invalid_input("sd_threshold must be finite and positive");
   if (!(s.mu >= 0 && std::isfinite(s.mu)))

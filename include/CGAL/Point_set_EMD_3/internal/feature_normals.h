@@ -250,6 +250,21 @@ inline double normal_scatter(const Neighborhood& nb, const std::vector<Vec3>& no
   return std::acos(std::clamp(1.0 - per_point[per_point.size() / 2], -1.0, 1.0));
 }
 
+/// The default angular scale of the normals' filter, in degrees, from the scatter
+/// of the shifted-neighbourhood normals (`normal_scatter()`, radians): 20° below 4°,
+/// 25° below 5°, 30° (the votes' angle) above. At 30° a neighbour across a 45° edge
+/// keeps the weight exp(-2.4) = 0.09 and the filter blends the faces of a 45° chamfer
+/// (fillet part, σ = 0.5 h, k = 30: edge band 0.192 h, 0.134 h at 25°); at σ = 1 h,
+/// where the scatter reads 3.4°, 25° still blended them (k = 30: 0.323 h, 0.253 h at
+/// 20°). Under heavy noise the sharper filters lost (octahedron, σ = 2 h, k = 30:
+/// 0.589 h at 25° against 0.534 h; the plate at σ = 3 h went worse than the noisy
+/// input at 20°), hence the tiers (benchmark/README.md, "The normal filter").
+inline double default_normal_filter_angle(double scatter)
+{
+  const double degree = CGAL_PI / 180.0;
+  return scatter < 4.0 * degree ? 20.0 : scatter < 5.0 * degree ? 25.0 : 30.0;
+}
+
 /// The normals of the feature-aware operator, over the neighbourhoods `nb` (larger
 /// than the decomposition's: see `feature_neighborhood_size()`), starting from the
 /// oriented normals `oriented` and judged against the noise level `noise`:
@@ -259,25 +274,24 @@ inline double normal_scatter(const Neighborhood& nb, const std::vector<Vec3>& no
 /// capped cylinder of test_denoising at σ = 1 h lost to Algorithm 1 near its edges,
 /// 0.439 h against 0.432 h; benchmark/README.md.)
 ///
-/// The filter's angular scale is 25° where the normals scatter by less than 5°, 30°
-/// (the votes' angle) elsewhere. At 30° a neighbour across a 45° edge keeps the
-/// weight exp(-2.4) = 0.09, and the filter blends the two faces of a 45° chamfer
-/// (fillet part, σ = 0.5 h, k = 30: edge band 0.192 h, 0.134 h at 25°); under
-/// heavy noise the sharper filter lost (octahedron, σ = 2 h, k = 30: 0.589 h against
-/// 0.534 h), hence 5°, between the scatter at σ = 1 h and 2 h (benchmark/README.md).
+/// The filter's angular scale is `filter_angle` degrees, or if that is 0
+/// `default_normal_filter_angle()`; the angle used is written to `used_angle`.
 template <typename ConcurrencyTag>
 std::vector<Vec3> feature_aware_normals(const Local_points& cloud, const Neighborhood& nb,
-                                        const std::vector<Vec3>& oriented, double noise)
+                                        const std::vector<Vec3>& oriented, double noise,
+                                        double filter_angle = 0, double* used_angle = nullptr)
 {
   const double angle = 30.0 * CGAL_PI / 180.0;
   const double s = noise > 0 ? noise : 1.0; // a noise-free cloud: any positive scale
   std::vector<Vec3> normals = shifted_neighborhood_normals<ConcurrencyTag>(cloud, nb, oriented);
-  const double filter_angle =
-    (normal_scatter(nb, normals) < 5.0 * CGAL_PI / 180.0 ? 25.0 : 30.0) * CGAL_PI / 180.0;
-  filter_normals<ConcurrencyTag>(cloud, nb, normals, filter_angle, 1.5 * s, 3);
+  const double degrees = filter_angle > 0 ? filter_angle : default_normal_filter_angle(normal_scatter(nb, normals));
+  if (used_angle)
+    *used_angle = degrees;
+  const double filter = degrees * CGAL_PI / 180.0;
+  filter_normals<ConcurrencyTag>(cloud, nb, normals, filter, 1.5 * s, 3);
   for (int round = 0; round < 5; ++round) {
     face_vote_normals<ConcurrencyTag>(cloud, nb, normals, angle, s);
-    filter_normals<ConcurrencyTag>(cloud, nb, normals, filter_angle, 1.5 * s, 1);
+    filter_normals<ConcurrencyTag>(cloud, nb, normals, filter, 1.5 * s, 1);
   }
   return normals;
 }
