@@ -141,28 +141,23 @@ static void test_cancel_and_bad_input()
     thrown = true;
   }
   check(thrown && before == c.points, "k = 1: Invalid_input, points unchanged");
-  for (double bad : {-1.0, 0.0, std::nan("")}) {
-    thrown = false;
+  // smoothing with one bad parameter value throws Invalid_input and leaves the points
+  const auto rejects = [&](const auto& np) {
+    bool rejected = false;
     try {
-      CGAL::emd_smooth_point_set<CGAL::Sequential_tag>(c.indices, k,
-                                                       EMD::parameters::noise_level(bad, CGAL::parameters::point_map(c.point_map())));
+      CGAL::emd_smooth_point_set<CGAL::Sequential_tag>(c.indices, k, np);
     } catch (const EMD::Invalid_input& e) {
-      thrown = true;
+      rejected = true;
       std::cout << "    (" << e.what() << ")" << std::endl;
     }
-    check(thrown && before == c.points, "noise_level <= 0 or NaN: Invalid_input, points unchanged", bad);
-  }
-  for (double bad : {-1.0, 91.0, std::nan("")}) {
-    thrown = false;
-    try {
-      CGAL::emd_smooth_point_set<CGAL::Sequential_tag>(c.indices, k,
-                                                       EMD::parameters::normal_filter_angle(bad, CGAL::parameters::point_map(c.point_map())));
-    } catch (const EMD::Invalid_input& e) {
-      thrown = true;
-      std::cout << "    (" << e.what() << ")" << std::endl;
-    }
-    check(thrown && before == c.points, "normal_filter_angle outside [0, 90] or NaN: Invalid_input, points unchanged", bad);
-  }
+    return rejected && before == c.points;
+  };
+  const auto pm = CGAL::parameters::point_map(c.point_map());
+  for (double bad : {-1.0, 0.0, std::nan("")})
+    check(rejects(EMD::parameters::noise_level(bad, pm)), "noise_level <= 0 or NaN: Invalid_input, points unchanged", bad);
+  for (double bad : {-1.0, 91.0, std::nan("")})
+    check(rejects(EMD::parameters::normal_filter_angle(bad, pm)),
+          "normal_filter_angle outside [0, 90] or NaN: Invalid_input, points unchanged", bad);
 }
 
 // The noise level of the feature-aware operator against the σ of the noise added to
