@@ -36,6 +36,7 @@ point_set_emd_3_add_test(test_decomposition)
 point_set_emd_3_add_test(test_applications)
 point_set_emd_3_add_test(test_denoising)
 point_set_emd_3_add_test(test_solvers)
+point_set_emd_3_add_test(test_solver_kernels)
 # --- install / find_package consumer test
 add_test(NAME install_consumer
   COMMAND ${CMAKE_COMMAND} -DBUILD_DIR=${CMAKE_BINARY_DIR} -DSOURCE_DIR=${PROJECT_SOURCE_DIR}
