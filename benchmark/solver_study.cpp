@@ -3,7 +3,7 @@
 // Solver study for the envelope (Eq. 9, Eq. 18-19) and reconstruction (Eq. 11-12)
 // systems on a synthetic point cloud.  Usage:
 //   solver_study [n1 n2 ...] [--k K] [--reps R] [--tol T] [--no-direct] [--jacobi]
-//                [--orderings | --only-orderings] [--shifts s1,s2,..]
+//                [--orderings | --only-orderings]
 //                [--two-level <hops><smoothing><a|m>[s][q][:tol],...]   e.g. 11ms:1e-6
 //                [--no-envelopes] [--recon-taus t1,t2,..] [--recon-tol T]
 // ('q': sequential sparse products; τ of the reconstruction relative to mean|L_ii|)
@@ -11,6 +11,10 @@
 // factorisations/solves no faster and the 25k case up to 3x slower (threads spin).
 // Prints, per size and strategy: setup time, median time per envelope solve,
 // PCG iterations, and the error relative to the exact (Direct) solve.
+// (PCG preconditioned by one Cholesky factor of LᵀL + σI, which the study first
+// compared, left the package with issue 21: 90-190 iterations, each a full triangular
+// solve, slower than the two-level PCG; its last version is `PCG_shifted_cholesky` in
+// include/CGAL/Point_set_EMD_3/internal/envelope_solver.h at commit 8577df2.)
 
 #include <CGAL/Point_set_EMD_3/internal/envelope_solver.h>
 #include <CGAL/Point_set_EMD_3/internal/reconstruction_solver.h>
@@ -193,7 +197,6 @@ int main(int argc, char** argv)
   std::size_t k = 15;
   int reps = 3;
   bool direct = true, jacobi = false, orderings = false, only_orderings = false;
-  std::vector<double> shifts = {1e-2, 1e-3, 1e-4};
   std::vector<std::string> two_level;
   double tol = 1e-8, recon_tol = 1e-8;
   std::vector<double> recon_taus = {0.1, 0.5};
@@ -205,17 +208,7 @@ int main(int argc, char** argv)
       reps = std::atoi(argv[++a]);
     else if (!std::strcmp(argv[a], "--tol") && a + 1 < argc)
       tol = std::atof(argv[++a]);
-    else if (!std::strcmp(argv[a], "--shifts") && a + 1 < argc) {
-      shifts.clear();
-      std::string s = argv[++a];
-      std::size_t pos = 0;
-      while (pos < s.size()) {
-        std::size_t e = s.find(',', pos);
-        if (e == std::string::npos) e = s.size();
-        shifts.push_back(std::atof(s.substr(pos, e - pos).c_str()));
-        pos = e + 1;
-      }
-    } else if (!std::strcmp(argv[a], "--no-direct"))
+    else if (!std::strcmp(argv[a], "--no-direct"))
       direct = false;
     else if (!std::strcmp(argv[a], "--no-envelopes"))
       envelopes = false;
@@ -352,17 +345,6 @@ int main(int argc, char** argv)
         PSE::Envelope_solver_options opt;
       };
       std::vector<Strat> strats;
-      for (double s : shifts) {
-        Strat st;
-        char buf[64];
-        std::snprintf(buf, sizeof buf, "PCG shifted-chol s=%.0e", s);
-        st.name = buf;
-        st.opt.strategy = PSE::Envelope_strategy::PCG_shifted_cholesky;
-        st.opt.relative_shift = s;
-        st.opt.tolerance = tol;
-        st.opt.direct_fallback = false;
-        strats.push_back(st);
-      }
       if (jacobi) {
         Strat st;
         st.name = "PCG Jacobi";

@@ -39,12 +39,6 @@ namespace internal {
 /// How `Envelope_solver::interpolate()` solves its system.
 enum class Envelope_strategy
 {
-  /// Preconditioned conjugate gradient on the reduced system (free unknowns only);
-  /// preconditioner: one Cholesky factorisation of  LᵀL + σ I  made in the constructor,
-  /// applied as  r ↦ R_F (LᵀL + σI)⁻¹ R_Fᵀ r  (zero-extend, solve, restrict).
-  /// Iterative, to the tolerance of the options.  Measured: 90-190 iterations, each
-  /// costing a full triangular solve: slower than PCG_two_level.
-  PCG_shifted_cholesky,
   /// Exact: the anchors are eliminated symmetrically inside the full pattern of LᵀL
   /// (their rows/columns zeroed, diagonal kept), so that the symbolic analysis made in
   /// the constructor is reused; one numeric factorisation per call.
@@ -73,8 +67,6 @@ enum class Envelope_strategy
 struct Envelope_solver_options : Two_level_settings
 {
   Envelope_strategy strategy = Envelope_strategy::PCG_two_level;
-  /// σ of the preconditioner, relative to the mean diagonal of LᵀL.
-  double relative_shift = 1e-3;
   /// PCG stops when ||b - A x|| <= tolerance ||b|| on the reduced system.  Measured
   /// (benchmark/solver_study.cpp): 1e-6 gives a relative 2-norm difference to the exact
   /// solve of ~1e-6..1.5e-5 and a max difference below 1e-4 of the range of f; 1e-8
@@ -172,8 +164,6 @@ public:
       return;
     }
     assign_by_swap(m_Aupper, normal_matrix_upper());
-    if (options.strategy == Envelope_strategy::PCG_shifted_cholesky)
-      setup_preconditioner();
     if (options.strategy == Envelope_strategy::Direct)
       setup_direct();
   }
@@ -371,7 +361,6 @@ public:
   const Envelope_solve_report& last_report() const { return m_report; }
   const Envelope_solver_options& options() const { return m_options; }
   /// σ of the preconditioner (absolute).
-  double shift() const { return m_options.relative_shift * m_mean_diag; }
   double mean_diagonal() const { return m_mean_diag; }
   const Sparse_cholesky& cholesky() const { return m_cholesky; }
   /// PCG_two_level: number of coarse unknowns.
@@ -392,35 +381,6 @@ private:
   {
     for (Eigen::Index i = 0; i < v.size(); ++i)
       if (is_anchor[std::size_t(i)]) v[i] = 0.;
-  }
-
-  void setup_preconditioner()
-  {
-    SpMat M = m_Aupper;
-    const double sigma = shift();
-    // the diagonal is structurally present in LᵀL (a column of L is never empty
-    // when L has a non-zero diagonal); add σ, inserting defensively if absent
-    bool all_diag = true;
-    for (Eigen::Index j = 0; j < M.cols(); ++j) {
-      double* d = nullptr;
-      for (SpMat::InnerIterator it(M, j); it; ++it)
-        if (it.row() == j) {
-          d = &it.valueRef();
-          break;
-        }
-      if (d)
-        *d += sigma;
-      else {
-        all_diag = false;
-        break;
-      }
-    }
-    if (!all_diag) {
-      SpMat I(M.rows(), M.cols());
-      I.setIdentity();
-      M = SpMat(m_Aupper + sigma * I);
-    }
-    m_prec_ok = m_cholesky.compute(M);
   }
 
   void setup_direct()
@@ -500,11 +460,6 @@ private:
       mask(inv, s.is_anchor);
       inv_diag.col(c) = inv;
     }
-    if (strategy == Envelope_strategy::PCG_shifted_cholesky && !m_prec_ok) {
-      for (Envelope_solve_report* rep : reports) rep->success = false;
-      return fail;
-    }
-
     // set-up: the coarse space (once), then each column's coarse factor, concurrently
     bool ok[2] = {true, true};
     if (coarse[0] || coarse[1])
@@ -538,20 +493,12 @@ private:
                               msk.data(), v.data(), true, epilogue);
     };
     auto apply_A = [&](const Row_block& v, Row_block& out) { apply_A_then(v, out, Store()); };
-    Eigen::MatrixXd Zc;
     auto apply_P = [&](const Row_block& R, Row_block& out, const std::vector<char>& active) {
       // the V-cycle only while a two-level column is still iterating
       const bool coarse_now[2] = {coarse[0] && active[0] != 0, r == 2 && coarse[1] && active[1] != 0};
       if (coarse_now[0] || coarse_now[1])
         m_two_level.apply_block(R, out, apply_A_then, inv_diag, msk.data(), coarse_now);
-      else if (strategy == Envelope_strategy::PCG_shifted_cholesky) {
-        m_cholesky.solve(Eigen::MatrixXd(R), Zc); // R vanishes on Λ already
-        out = Zc;
-        for (Eigen::Index i = 0; i < n; ++i)
-          for (Eigen::Index c = 0; c < r; ++c)
-            if (msk[std::size_t(i * r + c)]) out(i, c) = 0.;
-        return;
-      } else {
+      else {
         out.noalias() = inv_diag.cwiseProduct(R);
         return;
       }
@@ -648,9 +595,8 @@ private:
   Envelope_solver_options m_options;
   Eigen::VectorXd m_diagA;
   double m_mean_diag = 1.;
-  Sparse_cholesky m_cholesky; // preconditioner, or the Direct factorisation
+  Sparse_cholesky m_cholesky; // the Direct factorisation
   Sparse_cholesky m_direct_cholesky; // Direct fallback of the iterative strategies
-  bool m_prec_ok = false;
   bool m_direct_ready = false;
   Envelope_solve_report m_report, m_second_report;
   bool m_two_level_tried = false;
