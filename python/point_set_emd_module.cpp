@@ -129,9 +129,10 @@ Array smooth(const Array& points, unsigned int k, const py::kwargs& kwargs)
   Keywords kw(kwargs);
   std::vector<Point> p = read_points(points);
   const std::size_t imfs = kw.get<std::size_t>("number_of_imfs").value_or(3);
-  const std::size_t passes = kw.get<std::size_t>("number_of_passes").value_or(3);
+  const std::optional<std::size_t> passes = kw.get<std::size_t>("number_of_passes");
   const std::optional<double> tau = kw.get<double>("tau");
   const std::optional<double> noise = kw.get<double>("noise_level");
+  const double filter_angle = kw.get<double>("normal_filter_angle").value_or(0.0); // 0: the default
   const std::optional<Array> normals = kw.get<Array>("normals");
   const std::optional<py::function> callback = kw.get<py::function>("callback");
   kw.check_all_used("smooth");
@@ -147,7 +148,12 @@ Array smooth(const Array& points, unsigned int k, const py::kwargs& kwargs)
   {
     py::gil_scoped_release release;
     // tau: the function's own default (0.25 with the feature-aware operator) unless given
-    auto base = EMD::parameters::number_of_imfs(imfs, EMD::parameters::number_of_passes(passes, CGAL::parameters::callback(cb)));
+    auto base = EMD::parameters::normal_filter_angle(
+      filter_angle, EMD::parameters::number_of_imfs(imfs, CGAL::parameters::callback(cb)));
+    // number_of_passes only when given: given, it turns off the heavy-noise fourth pass
+    const auto with_passes = [&](const auto& go, const auto& np) {
+      return passes ? go(EMD::parameters::number_of_passes(*passes, np)) : go(np);
+    };
     const auto run = [&](const auto& np) {
       if (noise)
         return CGAL::emd_smooth_point_set<Tag>(p, k, EMD::parameters::noise_level(*noise, np));
@@ -165,12 +171,12 @@ Array smooth(const Array& points, unsigned int k, const py::kwargs& kwargs)
           return CGAL::emd_smooth_point_set<Tag>(pn, k, EMD::parameters::noise_level(*noise, q));
         return CGAL::emd_smooth_point_set<Tag>(pn, k, q);
       };
-      done = tau ? run_pn(EMD::parameters::tau(*tau, np)) : run_pn(np);
+      done = with_passes([&](const auto& q) { return tau ? run_pn(EMD::parameters::tau(*tau, q)) : run_pn(q); }, np);
       if (done)
         for (std::size_t i = 0; i < p.size(); ++i)
           p[i] = pn[i].first;
     } else {
-      done = with_tau(base);
+      done = with_passes(with_tau, base);
     }
   }
   require(done);
@@ -342,7 +348,8 @@ PYBIND11_MODULE(_point_set_emd, m)
   });
   m.def("smooth", &smooth, py::arg("points"), py::arg("k") = 15,
         "Denoises the points, keeping sharp edges (CGAL::emd_smooth_point_set). Keywords: "
-        "number_of_imfs (3), number_of_passes (3), tau, noise_level, normals ((n, 3) oriented), callback.");
+        "number_of_imfs (3), number_of_passes (3, or 4 under heavy noise), tau, noise_level, "
+        "normal_filter_angle (degrees; 0: from the normals' scatter), normals ((n, 3) oriented), callback.");
   m.def("enhance", &enhance, py::arg("points"), py::arg("k"), py::arg("phi"),
         "Scales IMF i by phi[i] and rebuilds the points (CGAL::emd_enhance_point_set). "
         "Keywords: number_of_imfs (len(phi)), callback.");

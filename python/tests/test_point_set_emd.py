@@ -139,6 +139,27 @@ def test_bad_parameters():
         emd.smooth(p, 15, number_of_passes=-1)
     with pytest.raises(ValueError, match="number_of_passes"):
         emd.smooth(p, 15, number_of_passes=0)
+    with pytest.raises(ValueError, match="normal_filter_angle"):
+        emd.smooth(p, 15, normal_filter_angle=91.0)
+
+
+def test_smooth_runs_the_heavy_noise_pass_as_the_cpp_function_does():
+    # under heavy noise (sigma >= 0.95 h as the first pass reads it) the default is 4
+    # passes, as in CGAL::emd_smooth_point_set; 3 at sigma = 0.5 h
+    heavy, _ = sphere(n=3000, sigma=2.5)
+    default = emd.smooth(heavy, 15)
+    assert np.array_equal(default, emd.smooth(heavy, 15, number_of_passes=4))
+    assert not np.array_equal(default, emd.smooth(heavy, 15, number_of_passes=3))
+    light, _ = sphere(n=3000, sigma=0.5)
+    assert np.array_equal(emd.smooth(light, 15), emd.smooth(light, 15, number_of_passes=3))
+
+
+def test_smooth_takes_the_normal_filter_angle():
+    p, _ = sphere(n=3000, sigma=1.0)
+    # 0 is the default, chosen from the normals; 10 degrees is another filter
+    assert np.array_equal(emd.smooth(p, 15, number_of_passes=1), emd.smooth(p, 15, number_of_passes=1, normal_filter_angle=0.0))
+    assert not np.array_equal(emd.smooth(p, 15, number_of_passes=1),
+                              emd.smooth(p, 15, number_of_passes=1, normal_filter_angle=10.0))
 
 
 def test_callback_reports_progress_and_cancels():
