@@ -13,8 +13,7 @@
 #include <CGAL/Point_set_EMD_3/internal/decomposition.h>
 #include <CGAL/Point_set_EMD_3/internal/decomposition_settings.h>
 #include <CGAL/Point_set_EMD_3/internal/envelope_solver.h>
-#include <CGAL/Point_set_EMD_3/internal/feature_normals.h>
-#include <CGAL/Point_set_EMD_3/internal/sheet_orientation.h>
+#include <CGAL/Point_set_EMD_3/internal/feature_operator.h>
 #include <CGAL/Point_set_EMD_3/internal/feature_snapping.h>
 #include <CGAL/Point_set_EMD_3/internal/huge_pages.h>
 #include <CGAL/Point_set_EMD_3/internal/local_geometry.h>
@@ -389,28 +388,13 @@ public:
     // coincident points count once, with their first copy's normal
     std::vector<Vector> normals =
       internal::signal_normals<ConcurrencyTag>(geometry->coincident.compact(std::move(given)), *geometry);
-    double noise = 0, gate_sigma = 0, filter_angle = 0;
-    std::vector<Vector> sheet_sides;
+    internal::Feature_operator_inputs feature_inputs; // the normals' filter, the sheet sides, the gate's σ
     progress.enter_stage(0.1, 0.15);
-    if (feature_operator) {
-      // The normals that do not blend across edges, over larger neighbourhoods
-      // (internal/feature_normals.h), oriented like the user's normals if given:
-      // their orientation, which a scanner knows, is what a spanning tree gets
-      // wrong on thin sheets (benchmark/README.md, "Oriented normals and thin sheets").
-      noise = internal::plane_fit_noise<ConcurrencyTag>(geometry->cloud, geometry->neighborhood);
-      std::vector<double>().swap(feature_neighborhood->squared_distance); // only the indices are used
-      if (!user_normals || !s.use_given_normals)
-        normals = internal::feature_aware_normals<ConcurrencyTag>(geometry->cloud, *feature_neighborhood, normals, noise,
-                                                                  s.normal_filter_angle, &filter_angle);
-      if (!user_normals) {
-        // Thin sheets: the spanning tree orients both sides alike, so the sides are
-        // found (internal/sheet_orientation.h) or taken from an earlier pass.
-        sheet_sides = internal::sheet_sides_of_pass<ConcurrencyTag>(
-          geometry->cloud, *feature_neighborhood, geometry->coincident, normals,
-          choose_parameter(get_parameter(np, EMD::internal_np::sheet_sides), static_cast<const std::vector<Vector>*>(nullptr)),
-          std::size_t(std::distance(points.begin(), points.end())), noise);
-      }
-    }
+    if (feature_operator)
+      feature_inputs = internal::feature_operator_inputs<ConcurrencyTag>(
+        *geometry, *feature_neighborhood, normals, user_normals, s,
+        choose_parameter(get_parameter(np, EMD::internal_np::sheet_sides), static_cast<const std::vector<Vector>*>(nullptr)),
+        std::size_t(std::distance(points.begin(), points.end())));
     if (!progress.report(1.0))
       return false;
     std::vector<double> D;
@@ -428,16 +412,8 @@ public:
     internal::Feature_weights normal_factor;
     if (feature_operator) {
       normal_factor.normals = &normals;
-      // The offset gate that keeps the far side of a thin sheet out of the rows,
-      // at 2σ from the point's sheet with scale σ (internal/laplacian.h): the plate
-      // 3 h thick at σ = 0.5 h went from 1.27 h to 0.17 h, the other shapes within
-      // ±3 % (benchmark/README.md, "What was built, and what was tried"). σ is the
-      // noise about the sheet (internal::sheet_noise()) unless the user gives `noise_level`.
-      gate_sigma = s.noise_level > 0
-        ? s.noise_level
-        : internal::sheet_noise<ConcurrencyTag>(geometry->cloud, *feature_neighborhood, normals, noise);
-      normal_factor.offset_gate = 2.0 * gate_sigma;
-      normal_factor.offset_scale = gate_sigma;
+      normal_factor.offset_gate = 2.0 * feature_inputs.gate_sigma; // internal/feature_operator.h
+      normal_factor.offset_scale = feature_inputs.gate_sigma;
     }
     if (!internal::laplacian<ConcurrencyTag>(*geometry, alpha, {}, L, progress, 0.2, 0.3, &areas,
                                              feature_operator ? &normal_factor : nullptr))
@@ -471,7 +447,7 @@ public:
     m_geometry = geometry;
     m_L.swap(L); // not an assignment: Eigen 3.4's SparseMatrix would copy
     m_normals = std::move(normals);
-    m_sheet_sides = std::move(sheet_sides);
+    m_sheet_sides = std::move(feature_inputs.sheet_sides);
     m_signal = std::move(f);
     m_structure_measure = std::move(D);
     // what the accessors return, one value per input point
@@ -484,8 +460,8 @@ public:
     m_tau = tau * scale;
     m_feature_operator = feature_operator;
     m_feature_neighborhood = std::move(feature_neighborhood);
-    m_noise = gate_sigma;
-    m_normal_filter_angle = filter_angle;
+    m_noise = feature_inputs.gate_sigma;
+    m_normal_filter_angle = feature_inputs.filter_angle;
     m_reconstruction.reset();
     m_last_displacement.resize(0, 3);
     return true;

@@ -1,0 +1,69 @@
+// SPDX-License-Identifier: GPL-3.0-or-later
+//
+// The inputs of the denoising's feature-aware operator that `Point_set_mode_decomposition`
+// computes before its Laplacian: the normals that do not blend across edges, the sides
+// of thin sheets, and the σ of the offset gate (see `compute()` and the user manual,
+// departures 1, 2 and 5).
+
+#ifndef CGAL_POINT_SET_EMD_3_INTERNAL_FEATURE_OPERATOR_H
+#define CGAL_POINT_SET_EMD_3_INTERNAL_FEATURE_OPERATOR_H
+
+#include <CGAL/Point_set_EMD_3/internal/decomposition_settings.h>
+#include <CGAL/Point_set_EMD_3/internal/feature_normals.h>
+#include <CGAL/Point_set_EMD_3/internal/local_geometry.h>
+#include <CGAL/Point_set_EMD_3/internal/sheet_orientation.h>
+
+#include <vector>
+
+namespace CGAL {
+namespace Point_set_EMD_3 {
+namespace internal {
+
+struct Feature_operator_inputs
+{
+  std::vector<Vec3> sheet_sides; ///< empty with the user's normals
+  double filter_angle = 0; ///< degrees; 0 when the user's normals are used as they are
+  double gate_sigma = 0; ///< σ of the offset gate
+};
+
+/// Replaces `normals` (the signal's, oriented like the user's normals if given) by
+/// the feature-aware ones over `feature_nb`, unless `s.use_given_normals` and
+/// `user_normals`; finds the sheet sides without the user's normals, or takes
+/// `earlier_sides` (an earlier pass's, over `input_size` points); and estimates the
+/// gate's σ unless `s.noise_level` gives it. Releases `feature_nb`'s distances.
+template <typename ConcurrencyTag>
+Feature_operator_inputs feature_operator_inputs(const Local_geometry& geometry, Neighborhood& feature_nb,
+                                                std::vector<Vec3>& normals, bool user_normals,
+                                                const Decomposition_settings& s,
+                                                const std::vector<Vec3>* earlier_sides, std::size_t input_size)
+{
+  Feature_operator_inputs out;
+  // The normals that do not blend across edges, over larger neighbourhoods
+  // (internal/feature_normals.h), oriented like the user's normals if given:
+  // their orientation, which a scanner knows, is what a spanning tree gets
+  // wrong on thin sheets (benchmark/README.md, "Oriented normals and thin sheets").
+  const double noise = plane_fit_noise<ConcurrencyTag>(geometry.cloud, geometry.neighborhood);
+  std::vector<double>().swap(feature_nb.squared_distance); // only the indices are used
+  if (!user_normals || !s.use_given_normals)
+    normals = feature_aware_normals<ConcurrencyTag>(geometry.cloud, feature_nb, normals, noise,
+                                                    s.normal_filter_angle, &out.filter_angle);
+  // Thin sheets: the spanning tree orients both sides alike, so the sides are
+  // found (internal/sheet_orientation.h) or taken from an earlier pass.
+  if (!user_normals)
+    out.sheet_sides = sheet_sides_of_pass<ConcurrencyTag>(geometry.cloud, feature_nb, geometry.coincident, normals,
+                                                          earlier_sides, input_size, noise);
+  // The offset gate that keeps the far side of a thin sheet out of the rows,
+  // at 2σ from the point's sheet with scale σ (internal/laplacian.h): the plate
+  // 3 h thick at σ = 0.5 h went from 1.27 h to 0.17 h, the other shapes within
+  // ±3 % (benchmark/README.md, "What was built, and what was tried"). σ is the
+  // noise about the sheet (sheet_noise()) unless the user gives `noise_level`.
+  out.gate_sigma = s.noise_level > 0 ? s.noise_level
+                                     : sheet_noise<ConcurrencyTag>(geometry.cloud, feature_nb, normals, noise);
+  return out;
+}
+
+} // namespace internal
+} // namespace Point_set_EMD_3
+} // namespace CGAL
+
+#endif // CGAL_POINT_SET_EMD_3_INTERNAL_FEATURE_OPERATOR_H
