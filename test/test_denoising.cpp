@@ -121,8 +121,8 @@ struct Cad_run
 static double median3(double a, double b, double c) { return std::max(std::min(a, b), std::min(std::max(a, b), c)); }
 
 /// Medians over three noise seeds of every method's errors.
-/// `filter_angle` > 0: the normals' filter of emd_smooth_point_set at that angle
-/// (degrees) instead of its default.
+/// `filter_angle`: the angle of emd_smooth_point_set's normal filter, in degrees (0,
+/// its default: chosen from the normals' scatter).
 static Cad_run cad_run(const cad::Shape& shape, std::size_t n, double sigma, unsigned int kk, bool alg1,
                        double filter_angle = 0)
 {
@@ -138,10 +138,7 @@ static Cad_run cad_run(const cad::Shape& shape, std::size_t n, double sigma, uns
                          q.z() + rng.gaussian(sigma * h));
     std::vector<Point> jet = noisy, emd = noisy, a1 = noisy;
     CGAL::jet_smooth_point_set<Tag>(jet, kk);
-    if (filter_angle > 0)
-      CGAL::emd_smooth_point_set<Tag>(emd, kk, EMD::parameters::normal_filter_angle(filter_angle));
-    else
-      CGAL::emd_smooth_point_set<Tag>(emd, kk);
+    CGAL::emd_smooth_point_set<Tag>(emd, kk, EMD::parameters::normal_filter_angle(filter_angle));
     Cad_run r{cad_rms(shape, noisy, h), cad_rms(shape, jet, h), cad_rms(shape, bilateral(noisy, kk), h), cad_rms(shape, emd, h), {std::nan(""), std::nan("")}};
     if (alg1) {
       CGAL::emd_smooth_point_set<Tag>(a1, kk,

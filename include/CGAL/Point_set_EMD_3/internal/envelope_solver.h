@@ -360,7 +360,7 @@ private:
 public:
   const Envelope_solve_report& last_report() const { return m_report; }
   const Envelope_solver_options& options() const { return m_options; }
-  /// σ of the preconditioner (absolute).
+  /// The mean diagonal of LᵀL.
   double mean_diagonal() const { return m_mean_diag; }
   const Sparse_cholesky& cholesky() const { return m_cholesky; }
   /// PCG_two_level: number of coarse unknowns.
