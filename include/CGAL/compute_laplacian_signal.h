@@ -39,8 +39,8 @@ namespace CGAL {
    neighbours; a minimum spanning tree of the neighbour graph weighted by
    1 - |n_i · n_j|, grown from the highest point, oriented upwards: closed surfaces
    get outward normals), but over the neighbourhoods the function computes anyway and
-   with an array-based spanning tree: at 166k points and k = 15, 0.9 s instead of
-   2.3 s for the two CGAL calls.
+   with an array-based spanning tree, which is faster than the two CGAL calls
+   (measurements: benchmark/README.md, "Normals of compute_laplacian_signal()").
 
    \tparam ConcurrencyTag `CGAL::Sequential_tag` or `CGAL::Parallel_tag`.
    \tparam PointRange a model of `ConstRange`; the value type of its iterator is the key

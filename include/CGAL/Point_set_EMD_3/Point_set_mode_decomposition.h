@@ -595,9 +595,10 @@ public:
   }
 
   /// Factorises LᵀL + (τ s)² I (Eq. 12) now, once: every later `reconstruct()` is
-  /// then an exact pair of triangular solves (0.14 s at 166k points), which is
-  /// what a user exploring many coefficients φ (Eq. 23) wants. Without it,
-  /// `reconstruct()` iterates, which is cheaper for one or two reconstructions.
+  /// then an exact pair of triangular solves, which is what a user exploring many
+  /// coefficients φ (Eq. 23) wants (measurements: benchmark/README.md, "Re-synthesis
+  /// after prepare_resynthesis()"). Without it, `reconstruct()` iterates, which is
+  /// cheaper for one or two reconstructions.
   /// Throws `Invalid_input` if the decomposition has not been computed, and
   /// `Numerical_failure` if the set-up or the factorisation fails.
   void prepare_resynthesis()

@@ -7,10 +7,10 @@
 // default libopenblas0-pthread uses one thread per core), the many small coarse
 // factorisations and solves of a decomposition wake OpenBLAS's threads for tiny BLAS
 // calls. Worse, the two envelopes of a level factorise and solve concurrently (two TBB
-// tasks), so that each call asks for every core at once. Measured on the 2-core
-// machine of benchmark/README.md: with two OpenBLAS threads the coarse solves of the
-// 16805-point, 10-IMF decomposition took 0.42-0.44 s instead of 0.076 s, and a whole
-// 69827-point, 10-IMF decomposition 10.1 s instead of 4.5 s.
+// tasks), so that each call asks for every core at once and OpenBLAS's threads compete
+// with TBB's: the coarse solves, and the whole decomposition, become much slower
+// (measurements: benchmark/README.md, "2026-12-15, 753aa3e: with the BLAS threads a
+// user has").
 
 #ifndef CGAL_POINT_SET_EMD_3_INTERNAL_BLAS_THREADS_H
 #define CGAL_POINT_SET_EMD_3_INTERNAL_BLAS_THREADS_H

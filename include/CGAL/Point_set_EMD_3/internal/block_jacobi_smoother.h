@@ -39,8 +39,8 @@ namespace internal {
 ///
 /// Point Jacobi is a weak smoother for the biharmonic operator LᵀL, whose rows have
 /// large off-diagonal entries; the blocks invert the strong couplings within a patch
-/// exactly.  Measured with the linear coarse space at 16k-70k points: 45-70 PCG
-/// iterations per envelope with point Jacobi, 30-48 with blocks of 24 points.
+/// exactly, which saves PCG iterations (measurements: benchmark/README.md, "Block-Jacobi
+/// smoother against point Jacobi").
 ///
 /// The blocks of the anchor-free operator (d = 0) are factorised once (`build()`);
 /// `set_anchors()` refactorises only the blocks that contain an anchor or a point with

@@ -52,11 +52,10 @@ enum class Envelope_strategy
   /// is built once, by the first call that needs it (densely anchored calls use Jacobi,
   /// see `Envelope_solver_options::jacobi_anchor_fraction`); per call, the small coarse matrix
   /// P̂ᵀ((LᵀL)_FF + m²D)P̂ (P̂ = prolongation with anchor rows removed) is factorised.
-  /// With the linear coarse space (point coordinates given) and point Jacobi, 30-75
-  /// iterations at tolerance 1e-8 whatever the anchor density (measured from 20 000
-  /// down to 4 anchors at 70k-166k points; the block smoother takes about 30 % fewer);
-  /// with the constant one, 40 iterations for dense anchors but up to 370 for a few
-  /// anchors.  The default.
+  /// With the linear coarse space (point coordinates given) the iteration count hardly
+  /// depends on the anchor density, and the block smoother lowers it; with the constant
+  /// one it grows steeply when the anchors are few (measurements: benchmark/README.md,
+  /// "Two-level envelope PCG: linear and constant coarse spaces").  The default.
   PCG_two_level
 };
 
@@ -75,11 +74,12 @@ struct Envelope_solver_options : Two_level_settings
   /// PCG_two_level: a call whose anchors are at least this fraction of the points is
   /// solved with the Jacobi preconditioner instead; the coarse space is built only when
   /// a call with sparser anchors first needs it.  Dense anchors leave only small free
-  /// gaps, and the reduced system is well conditioned: at 100k points with 6 % anchors
-  /// (the first IMF level), Jacobi takes about 150 iterations of one product with LᵀL
-  /// each, as long as the 30-40 two-level iterations (three products and a coarse solve
-  /// each) plus their per-call set-up, and no coarse space has to be built (0.55 s).
-  /// At 1.3 % anchors (the second level) Jacobi needs 500-600 iterations.  0 disables.
+  /// gaps, and the reduced system is well conditioned: on the first IMF level Jacobi's
+  /// iterations (one product with LᵀL each) take about as long as the two-level ones
+  /// (three products and a coarse solve each) with their per-call set-up, and no coarse
+  /// space has to be built; on the second level Jacobi needs far more iterations, so the
+  /// threshold lies between the anchor fractions of the two levels (measurements:
+  /// benchmark/README.md, "Jacobi for densely anchored envelopes").  0 disables.
   double jacobi_anchor_fraction = 0.03;
   int max_iterations = 2000;
   /// When PCG does not converge within max_iterations, fall back to Direct.
@@ -189,10 +189,11 @@ public:
   /// upper_guess)` and `interpolate(minima, f, m, lower_guess)`, with the same results.
   /// The iterative strategies solve the two systems as the two columns of one block
   /// PCG: every product with L, Lᵀ and the prolongation reads the matrix once for both
-  /// (the products are memory-bound: at 70k points a pass for two columns costs 0.35 ms
-  /// on two threads, two concurrent passes for one column 0.62 ms), the two coarse
-  /// factorisations and coarse solves run concurrently.  `last_report()` and
-  /// `last_second_report()` describe the two solves.
+  /// (the products are memory-bound, so a pass for two columns costs much less than two
+  /// concurrent passes for one; measurements: benchmark/README.md, "The previous run
+  /// (f74ae18, 17:41-17:50, a fast phase)"), the two coarse factorisations and coarse
+  /// solves run concurrently.  `last_report()` and `last_second_report()` describe the
+  /// two solves.
   std::pair<Eigen::VectorXd, Eigen::VectorXd>
   interpolate_pair(const std::vector<std::size_t>& maxima, const std::vector<std::size_t>& minima,
                    const Eigen::VectorXd& f, double m,

@@ -270,9 +270,9 @@ inline double default_normal_filter_angle(double scatter)
 /// oriented normals `oriented` and judged against the noise level `noise`:
 /// shifted neighbourhoods, three passes of filtering, then five rounds of face votes
 /// each followed by one pass of filtering. Oriented like `oriented`. (Five passes
-/// first: 100k points at 9.8-10.6x jet smoothing instead of 9.7x; three rounds: the
-/// capped cylinder of test_denoising at σ = 1 h lost to Algorithm 1 near its edges,
-/// 0.439 h against 0.432 h; benchmark/README.md.)
+/// first cost more time; three rounds lost to Algorithm 1 near the edges of
+/// test_denoising's capped cylinder; measurements: benchmark/README.md, "What was built,
+/// and what was tried" and "Oriented normals and thin sheets (3256c4e)".)
 ///
 /// The filter's angular scale is `filter_angle` degrees, or if that is 0
 /// `default_normal_filter_angle()`; the angle used is written to `used_angle`.

@@ -1,10 +1,11 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
 //
 // exp(x) for x <= 0 over arrays, for the Gaussian weights of the feature-aware
-// normals: 230 million of them at 100,000 points, 8 % of emd_smooth_point_set()'s
-// time with std::exp, one value at a time (benchmark/README.md). A loop over an
-// array of them vectorises, and runs in its AVX2 + FMA build where the processor
-// has it (cpu_dispatch.h). Internal header.
+// normals: there are many of them, and std::exp, one value at a time, costs a visible
+// share of emd_smooth_point_set()'s time (measurements: benchmark/README.md, "Gaussian
+// weights and the neighbour search"). A loop over an array of them vectorises, and
+// runs in its AVX2 + FMA build where the processor has it (cpu_dispatch.h). Internal
+// header.
 
 #ifndef CGAL_POINT_SET_EMD_3_INTERNAL_GAUSSIAN_WEIGHTS_H
 #define CGAL_POINT_SET_EMD_3_INTERNAL_GAUSSIAN_WEIGHTS_H

@@ -2,17 +2,16 @@
 //
 // Transparent huge pages for the package's largest arrays.  The first write into a
 // fresh 4 KiB page is a page fault; in a virtual machine each one is a round trip to
-// the hypervisor (9.5 us measured on the development VM: 2.4 ms per MB written into
-// fresh memory, 0.06 ms per MB with 2 MiB pages).  glibc maps every allocation above
-// 32 MiB afresh and unmaps it when freed, so at a million points every pass of
-// `emd_smooth_point_set` faults its neighbour lists, frames and matrices in again
-// (2.1 million faults, some 20 s of a 110 s run).  With transparent huge pages in the
-// `madvise` mode (that of the development machine), only memory advised with
-// MADV_HUGEPAGE gets huge pages; in the `always` mode the advice changes nothing, in
-// `never` it is ignored.  The advice is a hint: values and results do not change, and
-// only whole 2 MiB pages inside arrays that are written entirely are advised.  (With
-// THP `defrag` set to `madvise`, a fault in advised memory may compact memory first;
-// no such stall was counted here: `compact_stall` 0 in /proc/vmstat after the runs.)
+// the hypervisor, and memory written with 2 MiB pages costs far less per MB.  glibc
+// maps every allocation above 32 MiB afresh and unmaps it when freed, so at a million
+// points every pass of `emd_smooth_point_set` faults its neighbour lists, frames and
+// matrices in again, a large part of the run's time.  With transparent huge pages in
+// the `madvise` mode, only memory advised with MADV_HUGEPAGE gets huge pages; in the
+// `always` mode the advice changes nothing, in `never` it is ignored.  The advice is a
+// hint: values and results do not change, and only whole 2 MiB pages inside arrays
+// that are written entirely are advised.  (With THP `defrag` set to `madvise`, a fault
+// in advised memory may compact memory first; the measurements counted no such stall.)
+// Measurements: benchmark/README.md, "Page faults and huge pages".
 // Internal header: users never include it directly.
 
 #ifndef CGAL_POINT_SET_EMD_3_INTERNAL_HUGE_PAGES_H

@@ -2,8 +2,9 @@
 //
 // A memory order of the points that follows space (Morton / Z-order curve), used
 // inside the iterative solvers: with it, the rows of the kNN-graph matrices gather
-// from nearby memory and the sparse products run about 1.6x faster than on points in
-// random order (measured at 166k points).  Internal header.
+// from nearby memory and the sparse products run faster than on points in random
+// order (measurements: benchmark/README.md, "Morton order against random order").
+// Internal header.
 
 #ifndef CGAL_POINT_SET_EMD_3_INTERNAL_LOCALITY_H
 #define CGAL_POINT_SET_EMD_3_INTERNAL_LOCALITY_H

@@ -67,10 +67,11 @@ std::vector<Vec3> read_normals(const PointRange& points, NormalMap normal_map)
 /// with x and y divided by the mean of |x| and |y| (CGAL's column scaling), and the
 /// normal is (-a1, -a2, 1) taken back to the world frame.  The same least-squares
 /// problem as CGAL's, solved by a column-pivoting QR of the 6 columns instead of an
-/// SVD of a dynamically allocated matrix: 6-7 times faster, and the normals differ
-/// from CGAL's by about 1e-11 (measured at 100k points).  Returns false when the
-/// columns are rank-deficient (e.g. collinear neighbours) or the result is not finite;
-/// the caller then uses CGAL's fit, which returns the minimum-norm solution.
+/// SVD of a dynamically allocated matrix: faster, and the normals differ from CGAL's
+/// by about 1e-11 (measurements: benchmark/README.md, "Jet normals by QR").  Returns
+/// false when the columns are rank-deficient (e.g. collinear neighbours) or the result
+/// is not finite; the caller then uses CGAL's fit, which returns the minimum-norm
+/// solution.
 inline bool jet_normal_by_qr(const Local_points& cloud, const Neighborhood& nb,
                              const Local_frame& frame, std::size_t i, Vec3& normal)
 {

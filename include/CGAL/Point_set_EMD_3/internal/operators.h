@@ -40,8 +40,8 @@ inline void check_distinct_points(const Local_points& distinct, const Coincident
 /// Validates `cloud` (throws `Invalid_input`), merges its coincident points and
 /// computes the local geometry of the distinct ones. If `wide` is given, it
 /// receives the min(`wide_k`, n - 1) nearest neighbours of the distinct points,
-/// and the k nearest are taken from them: one search instead of two (about 5 % of
-/// `emd_smooth_point_set()`'s time; benchmark/README.md).
+/// and the k nearest are taken from them: one search instead of two (measurements:
+/// benchmark/README.md, "Gaussian weights and the neighbour search").
 /// Returns false if cancelled.
 template <typename ConcurrencyTag>
 bool build_local_geometry(Local_points cloud, unsigned int k, Local_geometry& g,

@@ -37,7 +37,7 @@ namespace internal {
 enum class Reconstruction_mode
 {
   /// One Cholesky factorisation of LᵀL + τ² I in the constructor; solves are two
-  /// triangular solves (cheap, exact).  The default, as before.
+  /// triangular solves (cheap, exact).  The default.
   Factorized,
   /// PCG with the two-level preconditioner of `Envelope_strategy::PCG_two_level`
   /// (coarse space over the graph of L) when τ is small, with block Jacobi alone for a
@@ -62,11 +62,11 @@ struct Reconstruction_solver_options : Two_level_settings
   bool factorized_fallback = true;
   /// Iterative: plain Jacobi-preconditioned CG, with no coarse space to set up, when
   /// τ² >= jacobi_threshold · mean diag(LᵀL).  The shift then bounds the condition
-  /// number (to about 4 / jacobi_threshold).  Measured at 100k points with
-  /// τ = 0.5 mean|L_ii| (emd_smooth_point_set, ratio about 0.2): 48-57 iterations, 0.35 s
-  /// per reconstruction including the set-up, against 0.8-0.9 s with the two-level
-  /// preconditioner; block Jacobi (below) takes 35-41 iterations there, but its blocks
-  /// cost as much time as they save.  0 disables.
+  /// number (to about 4 / jacobi_threshold): at the τ of emd_smooth_point_set, Jacobi
+  /// with its set-up is faster than the two-level preconditioner, and block Jacobi
+  /// (below) saves iterations, but its blocks cost as much time as they save
+  /// (measurements: benchmark/README.md, "The reconstruction's preconditioners").
+  /// 0 disables.
   double jacobi_threshold = 0.05;
   /// Iterative, with point coordinates (Morton order): CG preconditioned by the exact
   /// inverses of LᵀL + τ² I on blocks of `smoother_block_size` consecutive points
@@ -74,13 +74,11 @@ struct Reconstruction_solver_options : Two_level_settings
   /// diag(LᵀL) <= τ² < jacobi_threshold · mean diag(LᵀL) (point Jacobi without
   /// coordinates).  One-level preconditioners need more iterations as τ shrinks, the
   /// two-level one about the same, but its set-up (aggregation, coarse factorisation,
-  /// block smoother, damping estimate) costs as much as 50-100 one-level iterations.
-  /// Measured at 69827 points (set-up + first solve, tolerance 1e-8): ratio 0.0084 (the
-  /// class default τ = 0.1 mean|L_ii|) block Jacobi 118 iterations, 0.46 s, two-level
-  /// 27 iterations, 0.73 s; ratio 0.0021: 204 iterations, 0.68 s against 34, 0.84 s;
-  /// ratio 0.00053: 360 iterations, 1.36 s against 41, 1.21 s.  A later solve with the
-  /// same solver costs about the same either way at ratio 0.0084 (0.38 against 0.37 s),
-  /// so the threshold sits between the default and half the default τ.  0 disables.
+  /// block smoother, damping estimate) costs many one-level iterations.  At the class
+  /// default τ = 0.1 mean|L_ii| block Jacobi is the faster for the set-up and first
+  /// solve, and a later solve costs about the same either way, so the threshold sits
+  /// between the default and half the default τ (measurements: benchmark/README.md,
+  /// "The reconstruction's preconditioners").  0 disables.
   double block_jacobi_threshold = 0.004;
 };
 

@@ -143,9 +143,10 @@ inline SpMat smoothed_aggregation_prolongation(const SpMat& L, const std::vector
       if (it.row() == j) it.valueRef() += 1.;
     }
   // Eigen's pruned(reference) drops |v| <= reference * 1e-12, so this drops only
-  // |v| <= 1e-15 (cancellations). Dropping real tails (|v| <= 1e-2 / 3e-2 of entries
-  // of at most 1) was measured at 16805 points: 2 % / 30 % more PCG iterations for
-  // 8 % / 21 % fewer coarse factorisation flops, no gain.
+  // |v| <= 1e-15 (cancellations). Dropping real tails gives no gain: fewer coarse
+  // factorisation flops, but more PCG iterations (measurements: benchmark/README.md,
+  // "2026-12-17 (fourth session), 00a5fa9: run-time AVX2 + FMA kernels; what the two
+  // 10-IMF rows would need").
   for (int p = 0; p < prolongation_smoothing; ++p)
     P = SpMat(S * P).pruned(1e-3);
   P.makeCompressed();

@@ -28,8 +28,9 @@ typedef Eigen::SparseMatrix<double, Eigen::RowMajor, int> Sp_row_matrix;
 typedef Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> Row_block;
 
 /// `target = value` without a copy: Eigen 3.4's SparseMatrix has no move operations, so
-/// assigning a temporary copies its arrays into fresh memory (at 250k points, the
-/// copies of L were a third of the page faults of `emd_smooth_point_set`).
+/// assigning a temporary copies its arrays into fresh memory, whose page faults are
+/// expensive (measurements: benchmark/README.md, "2026-12-17, 2e1e619 (solvers
+/// unchanged): today's table, the scaling run, and more measured dead ends").
 template <class Sparse>
 void assign_by_swap(Sparse& target, Sparse&& value)
 {
@@ -38,8 +39,8 @@ void assign_by_swap(Sparse& target, Sparse&& value)
 
 /// The arrays of a compressed row-major sparse matrix, not owned.  A compressed
 /// column-major A has the arrays of Aᵀ in row-major storage, so its transpose can be
-/// multiplied without a copy (`transposed_csr()`): at 1M points a copy of L costs about
-/// 0.5 s in this VM, mostly page faults on the fresh memory.
+/// multiplied without a copy (`transposed_csr()`), which saves the time and the page
+/// faults of a copy of L (measurements: benchmark/README.md, "The cost of a copy of L").
 struct Csr_view
 {
   Eigen::Index rows = 0;

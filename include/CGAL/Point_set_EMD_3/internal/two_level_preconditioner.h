@@ -38,8 +38,9 @@ struct Two_level_settings
 {
   /// Aggregates are the points within `coarsening_hops` kNN hops of a seed.
   /// (2 with round aggregates and the linear coarse space: about 13 points per coarse
-  /// unknown at k = 15; measured at 166k points, it beat 1 hop (4x more coarse unknowns,
-  /// slower coarse solves) and 3 hops (more iterations).)
+  /// unknown at k = 15; 1 hop gives many more coarse unknowns and slower coarse solves,
+  /// 3 hops more iterations; measurements: benchmark/README.md,
+  /// "Aggregates of 2 kNN hops".)
   int coarsening_hops = 2;
   /// A point becomes a seed only if none of its neighbours is aggregated yet
   /// (larger, rounder aggregates, fewer coarse unknowns).  Needed with the Morton
@@ -67,11 +68,11 @@ struct Two_level_settings
   /// LᵀL + τ²I for the reconstruction) asks for it.
   double block_damping = 0.8;
   /// The coarse solves use a single-precision copy of the coarse factor
-  /// (`Sparse_cholesky::set_single_precision_solves()`).  Measured on the 10-IMF rows
-  /// of Table 1 (trace build, both envelopes of levels 1-9): coarse solves 0.57 -> 0.37 s
-  /// at 69827 points, 0.087 -> 0.031 s at 16805 (CHOLMOD makes two BLAS-2 calls per
-  /// supernode and substitution; its small supernodes dominate there), the same 1311
-  /// PCG iterations.  `Reconstruction_solver_options` turns it off: its solves have
+  /// (`Sparse_cholesky::set_single_precision_solves()`): CHOLMOD's own solve makes two
+  /// BLAS-2 calls per supernode and substitution, a large overhead on the small
+  /// supernodes of a coarse factor, and the PCG iterations stay the same (measurements:
+  /// benchmark/README.md, "2026-12-17 (third session), ce7fe8f: single-precision coarse
+  /// solves").  `Reconstruction_solver_options` turns it off: its solves have
   /// three columns, which CHOLMOD takes in one pass over the factor (not measured).
   bool single_precision_coarse_solves = true;
   /// Parallel sparse products with TBB (when CGAL_LINKED_WITH_TBB is defined); every
@@ -358,7 +359,9 @@ public:
   /// The upper triangle of the coarse matrices' common pattern.
   const SpMat& coarse_pattern() const { return m_pattern; }
 
-  /// About the PCG iteration count of one envelope (30-45 measured on the Table 1 clouds).
+  /// About the PCG iteration count of one envelope (measurements: benchmark/README.md,
+  /// "2026-12-15, 2e82e5a: a run, the spectrum of the preconditioned operator, what
+  /// was tried").
   static constexpr double coarse_solves_per_factorisation = 35.;
 
   /// The arithmetic of one numeric factorisation of `chol` and of the
@@ -467,14 +470,13 @@ private:
 
   /// Symbolic analysis of the coarse pattern with the cheaper of two orderings: the
   /// backend's default (CHOLMOD: AMD, with METIS tried only when AMD's factor needs at
-  /// least 500 flops per entry and has 5 times the entries of the matrix; the coarse
-  /// matrices measured need 140-440) and METIS nested dissection.  The coarse matrix
-  /// is factorised twice per decomposition level and solved some 35 times per
-  /// factorisation, so the choice is made on `coarse_factor_cost()`.  Measured on the
-  /// Table 1 clouds (flops, factor entries):
-  /// 16805 points AMD 1.77e7 / 129k, METIS 1.77e7 / 133k (AMD kept); 69827 points AMD
-  /// 2.61e8 / 913k, METIS 2.05e8 / 857k; 165954 points AMD 1.30e9 / 2.97M, METIS
-  /// 8.5e8 / 2.56M.  Without METIS (or with the Eigen fallback) the default stays.
+  /// least 500 flops per entry and has 5 times the entries of the matrix, which the
+  /// coarse matrices measured did not reach) and METIS nested dissection.  The coarse
+  /// matrix is factorised twice per decomposition level and solved some 35 times per
+  /// factorisation, so the choice is made on `coarse_factor_cost()`; which ordering is
+  /// cheaper depends on the cloud (measurements: benchmark/README.md, "2026-12-16 (second
+  /// session), 86a11b4: the coarse factor's ordering; what else was measured").
+  /// Without METIS (or with the Eigen fallback) the default stays.
   static bool analyze_coarse_pattern(const SpMat& pattern, Sparse_cholesky& chol)
   {
     chol = Sparse_cholesky(Cholesky_ordering::Automatic);
