@@ -266,6 +266,41 @@ static void test_solvers_with_coordinates()
             "  and the same PCG iterations (upper, lower)", double(its_upper) + 1e-3 * its_lower);
     }
 
+  // A pair whose second member is nearly as densely anchored as a Jacobi first one
+  // takes Jacobi for both (jacobi_partner_factor): each column then follows bitwise
+  // a Jacobi solve of its own. Below the factor, the second keeps the two-level
+  // preconditioner and follows its own solve by default.
+  EI::Envelope_solver_options jacobi_options = sequential_options;
+  jacobi_options.strategy = EI::Envelope_strategy::PCG_jacobi;
+  EI::Envelope_solver jacobi_alone(L, nb.index, jacobi_options, &xyz);
+  const double dense_count = by_default.jacobi_anchor_fraction * double(n);
+  check(double(P.minima.size()) >= dense_count, "the minima are densely anchored too (fraction)",
+        double(P.minima.size()) / double(n));
+  for (double share : {0.5 * (1.0 + by_default.jacobi_partner_factor), 0.75 * by_default.jacobi_partner_factor}) {
+    const std::size_t count = std::size_t(share * dense_count);
+    std::vector<std::size_t> lower; // `count` of the minima, evenly spread
+    for (std::size_t t = 0; t < count; ++t)
+      lower.push_back(P.minima[t * P.minima.size() / count]);
+    const bool near = share >= by_default.jacobi_partner_factor;
+    const double m = 0.1 * mean_diag;
+    const auto both = paired.interpolate_pair(maxima, lower, f, m);
+    const EI::Envelope_strategy lower_strategy = paired.last_second_report().strategy;
+    const Eigen::VectorXd upper = jacobi_alone.interpolate(maxima, f, m);
+    const Eigen::VectorXd lower_alone =
+      near ? jacobi_alone.interpolate(lower, f, m) : sequential.interpolate(lower, f, m);
+    const std::string what = "Eq. 18-19, " + std::to_string(maxima.size()) + " and " + std::to_string(lower.size()) +
+      " anchors (" + std::to_string(share).substr(0, 4) + " of the Jacobi threshold)";
+    check(paired.last_report().strategy == EI::Envelope_strategy::PCG_jacobi &&
+            lower_strategy == (near ? EI::Envelope_strategy::PCG_jacobi : EI::Envelope_strategy::PCG_two_level),
+          what + (near ? ": Jacobi for both" : ": Jacobi, then two-level"));
+    const double diff = std::max((both.first - upper).norm() / upper.norm(),
+                                 (both.second - lower_alone).norm() / lower_alone.norm());
+    check(diff == 0., "  each column bitwise as its own solve with that preconditioner (rel. difference)", diff);
+    const Eigen::VectorXd ge = exact.interpolate(lower, f, m);
+    check((ge - both.second).norm() / ge.norm() < 1e-4, "  second column vs direct (rel. 2-norm, bound 1e-4)",
+          (ge - both.second).norm() / ge.norm());
+  }
+
   const double tau = 0.1 * mean_diag;
   EI::Reconstruction_solver iterative(L, tau, EI::Reconstruction_mode::Iterative,
                                       EI::Reconstruction_solver_options(), &xyz);

@@ -395,6 +395,12 @@ public:
         *geometry, *feature_neighborhood, normals, user_normals, s,
         choose_parameter(get_parameter(np, EMD::internal_np::sheet_sides), static_cast<const std::vector<Vector>*>(nullptr)),
         std::size_t(std::distance(points.begin(), points.end())));
+    // the reconstruction's snapping needs the wide neighbourhoods of edge points only
+    std::shared_ptr<const internal::Snapping_neighborhood> snapping;
+    if (feature_operator)
+      snapping = std::make_shared<const internal::Snapping_neighborhood>(
+        internal::snapping_neighborhood(*feature_neighborhood, normals));
+    feature_neighborhood.reset();
     if (!progress.report(1.0))
       return false;
     std::vector<double> D;
@@ -429,6 +435,9 @@ public:
     } else {
       internal::convert_storage_order(L, L_envelope);
     }
+    // the frames and distances served the operators only: not kept through the solves
+    std::vector<internal::Local_frame>().swap(geometry->frames);
+    std::vector<double>().swap(geometry->neighborhood.squared_distance);
     const std::vector<double> sign =
       s.mean == Mean_envelope::SHOCK_FILTER
       ? internal::smoothed_sign(geometry->neighborhood, f, s.sign_smoothing_iterations)
@@ -459,7 +468,7 @@ public:
     m_result = std::move(result);
     m_tau = tau * scale;
     m_feature_operator = feature_operator;
-    m_feature_neighborhood = std::move(feature_neighborhood);
+    m_snapping = std::move(snapping);
     m_noise = feature_inputs.gate_sigma;
     m_normal_filter_angle = feature_inputs.filter_angle;
     m_reconstruction.reset();
@@ -587,8 +596,7 @@ public:
     for (std::size_t i = 0; i < n; ++i)
       local[i] = cloud.local[i] + U.row(Eigen::Index(i)).transpose();
     if (m_feature_operator) // consistency with the faces at sharp edges (internal/feature_snapping.h)
-      local = internal::snap_to_neighbor_faces<ConcurrencyTag>(local, m_normals, *m_feature_neighborhood,
-                                                               30.0 * CGAL_PI / 180.0, 6, 2.5 * spacing());
+      local = internal::snap_to_neighbor_faces<ConcurrencyTag>(local, m_normals, *m_snapping, 2.5 * spacing());
     for (Vector& p : local)
       p += cloud.origin;
     return coincident().expand(std::move(local));
@@ -674,7 +682,7 @@ private:
   internal::Decomposition_result m_result;
   double m_tau = 0;
   bool m_feature_operator = false;
-  std::shared_ptr<internal::Neighborhood> m_feature_neighborhood;
+  std::shared_ptr<const internal::Snapping_neighborhood> m_snapping; // the rows of edge points
   double m_noise = 0;
   double m_normal_filter_angle = 0;
   std::unique_ptr<internal::Reconstruction_solver> m_reconstruction;

@@ -81,6 +81,12 @@ struct Envelope_solver_options : Two_level_settings
   /// threshold lies between the anchor fractions of the two levels (measurements:
   /// benchmark/README.md, "Jacobi for densely anchored envelopes").  0 disables.
   double jacobi_anchor_fraction = 0.03;
+  /// In a pair of envelopes solved as one block, a column with at least this times
+  /// `jacobi_anchor_fraction` anchors also uses Jacobi when the other column does: the
+  /// block iterates until that column has converged anyway, and the coarse space and
+  /// its set-up cost more time and memory than the extra Jacobi iterations
+  /// (benchmark/README.md, "Memory at 100k points: 272 → 136 MiB").
+  double jacobi_partner_factor = 2.0 / 3.0;
   int max_iterations = 2000;
   /// When PCG does not converge within max_iterations, fall back to Direct.
   bool direct_fallback = true;
@@ -186,7 +192,9 @@ public:
   }
 
   /// The upper and lower envelopes of one sifting step: `interpolate(maxima, f, m,
-  /// upper_guess)` and `interpolate(minima, f, m, lower_guess)`, with the same results.
+  /// upper_guess)` and `interpolate(minima, f, m, lower_guess)`, with the same results,
+  /// except that a member nearly as densely anchored as a Jacobi partner takes Jacobi
+  /// too (`Envelope_solver_options::jacobi_partner_factor`).
   /// The iterative strategies solve the two systems as the two columns of one block
   /// PCG: every product with L, Lᵀ and the prolongation reads the matrix once for both
   /// (the products are memory-bound, so a pass for two columns costs much less than two
@@ -429,7 +437,8 @@ private:
 
   // PCG on one or two systems, as the columns of one block solve (column c uses
   // workspace c of the two-level preconditioner).  A column follows bitwise the
-  // arithmetic it has alone.  On failure the reports say so and the column is f̂.
+  // arithmetic it has alone with the preconditioner chosen for it.  On failure the
+  // reports say so and the column is f̂.
   std::vector<Eigen::VectorXd> solve_pcg(const std::vector<const Envelope_system*>& sys,
                                          const std::vector<const Eigen::VectorXd*>& guesses,
                                          const std::vector<Envelope_solve_report*>& reports,
@@ -449,10 +458,17 @@ private:
     resize_on_huge_pages(D, n, r);
     resize_on_huge_pages(inv_diag, n, r);
     std::vector<char> msk(static_cast<std::size_t>(n * r));
+    // a pair's column that is nearly as densely anchored as a Jacobi partner takes
+    // Jacobi too: the block iterates until the partner converges anyway
+    bool dense[2] = {false, false};
+    for (Eigen::Index c = 0; c < r; ++c)
+      dense[c] = densely_anchored(sys[std::size_t(c)]->is_anchor, 1.0);
     for (Eigen::Index c = 0; c < r; ++c) {
       const Envelope_system& s = *sys[std::size_t(c)];
+      const bool partner_jacobi = r == 2 && dense[1 - c];
       const bool jacobi = strategy == Envelope_strategy::PCG_jacobi ||
-        (strategy == Envelope_strategy::PCG_two_level && densely_anchored(s.is_anchor));
+        (strategy == Envelope_strategy::PCG_two_level &&
+         (dense[c] || (partner_jacobi && densely_anchored(s.is_anchor, m_options.jacobi_partner_factor))));
       coarse[c] = strategy == Envelope_strategy::PCG_two_level && !jacobi;
       reports[std::size_t(c)]->strategy = jacobi ? Envelope_strategy::PCG_jacobi : strategy;
       D.col(c) = s.D;
@@ -561,10 +577,10 @@ private:
     return g;
   }
 
-  // At least `jacobi_anchor_fraction` of the points are anchors (Jacobi is then used).
-  bool densely_anchored(const std::vector<char>& is_anchor) const
+  // At least `factor` x `jacobi_anchor_fraction` of the points are anchors.
+  bool densely_anchored(const std::vector<char>& is_anchor, double factor) const
   {
-    const double fraction = m_options.jacobi_anchor_fraction;
+    const double fraction = factor * m_options.jacobi_anchor_fraction;
     const double anchors = double(std::count(is_anchor.begin(), is_anchor.end(), char(1)));
     return fraction > 0. && m_L.rows() > 0 && anchors >= fraction * double(m_L.rows());
   }
