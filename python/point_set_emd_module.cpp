@@ -239,7 +239,7 @@ py::array_t<std::int64_t> detect_feature_points(const Array& points, unsigned in
   Keywords kw(kwargs);
   const std::vector<Point> p = read_points(points);
   const std::size_t imfs = kw.get<std::size_t>("number_of_imfs").value_or(10);
-  const std::size_t t = kw.get<std::size_t>("feature_threshold").value_or(4);
+  const std::size_t t = kw.get<std::size_t>("feature_threshold").value_or(std::min<std::size_t>(4, imfs));
   const double min_D = kw.get<double>("min_structure_measure").value_or(0.05);
   const std::optional<py::function> callback = kw.get<py::function>("callback");
   kw.check_all_used("detect_feature_points");
@@ -359,7 +359,7 @@ PYBIND11_MODULE(_point_set_emd, m)
         "feature_aware_laplacian (False), callback.");
   m.def("detect_feature_points", &detect_feature_points, py::arg("points"), py::arg("k"),
         "Indices of the feature points (CGAL::emd_detect_feature_points). Keywords: "
-        "number_of_imfs (10), feature_threshold (4), min_structure_measure (0.05), callback.");
+        "number_of_imfs (10), feature_threshold (4, or number_of_imfs if smaller), min_structure_measure (0.05), callback.");
   m.def("tiled_smooth", &tiled_smooth, py::arg("points"), py::arg("k") = 15,
         "smooth() in spatial tiles with halos (CGAL::emd_smooth_point_set_in_tiles). "
         "Keywords: tile_size (250000), halo_width (16 spacings), callback (called from the "

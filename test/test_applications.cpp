@@ -49,6 +49,17 @@ static void test_feature_points()
         double(features.size()));
   check(fraction > 0.8, "feature points lie within 2 h of the edges and corners (fraction)", fraction);
   check(corners_found >= 6, "feature points at (nearly) every corner", double(corners_found));
+
+  // d < 4 without feature_threshold: t = d, the points of an explicit t = d
+  std::vector<std::size_t> by_default, explicit_t;
+  CGAL::emd_detect_feature_points<CGAL::Sequential_tag>(
+    c.indices, k, std::back_inserter(by_default),
+    EMD::parameters::number_of_imfs(3, CGAL::parameters::point_map(c.point_map())));
+  CGAL::emd_detect_feature_points<CGAL::Sequential_tag>(
+    c.indices, k, std::back_inserter(explicit_t),
+    EMD::parameters::number_of_imfs(3, EMD::parameters::feature_threshold(3, CGAL::parameters::point_map(c.point_map()))));
+  check(!by_default.empty() && by_default == explicit_t,
+        "number_of_imfs = 3 without feature_threshold: t = 3 (feature points)", double(by_default.size()));
 }
 
 /// Smooth shapes have no feature points: a sphere and a torus, clean and with

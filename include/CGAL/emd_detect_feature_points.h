@@ -97,9 +97,8 @@ std::vector<std::size_t> extremum_counts(const Decomposition& decomposition)
        \cgalParamDescription{the number t of IMFs of which a point must be an extremum
                              (`CGAL::Point_set_EMD_3::parameters::feature_threshold()`)}
        \cgalParamType{a whole number in [1, d]}
-       \cgalParamDefault{`4`}
-       \cgalParamExtra{The default needs d >= 4: with fewer IMFs, give `feature_threshold`.
-                       If the decomposition stops early with d' < d IMFs, the threshold becomes
+       \cgalParamDefault{`4`, or d if d < 4}
+       \cgalParamExtra{If the decomposition stops early with d' < d IMFs, the threshold becomes
                        ceil(t d' / d).}
      \cgalParamNEnd
 
@@ -150,7 +149,7 @@ bool emd_detect_feature_points(const PointRange& points, unsigned int k, OutputI
   const std::size_t d = EMD::internal::count_parameter(
     np, EMD::internal_np::number_of_imfs, "number_of_imfs", 10, 1, 1000);
   const std::size_t t = EMD::internal::count_parameter(
-    np, EMD::internal_np::feature_threshold, "feature_threshold", 4, 1, d);
+    np, EMD::internal_np::feature_threshold, "feature_threshold", std::min<std::size_t>(4, d), 1, d);
   const double min_D = choose_parameter(get_parameter(np, EMD::internal_np::min_structure_measure), 0.05);
   if (!(min_D >= 0 && min_D <= 1))
     throw EMD::Invalid_input("min_structure_measure must lie in [0, 1]");

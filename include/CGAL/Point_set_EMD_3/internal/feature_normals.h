@@ -230,15 +230,18 @@ void face_vote_normals(const Local_points& cloud, const Neighborhood& nb, std::v
   normals.swap(next);
 }
 
-/// The scatter of unoriented normals: the median over the points (every 7th) of
-/// the median angle between a point's normal and those of its 15 nearest
-/// neighbours. The shifted-neighbourhood normals of the fillet part read 1.6°,
-/// 3.4°, 7.3° and 11.4° at σ = 0.5, 1, 2 and 3 h.
-inline double normal_scatter(const Neighborhood& nb, const std::vector<Vec3>& normals)
+/// The scatter of unoriented normals: the median over every `stride`-th point of
+/// the median angle between its normal and those of its `nearest` nearest
+/// neighbours (at most nb.k). A fixed 15, not the decomposition's k, so that the
+/// filter's tier does not change with k; one point in 7 is sample enough for a
+/// median. The shifted-neighbourhood normals of the fillet part read 1.6°, 3.4°,
+/// 7.3° and 11.4° at σ = 0.5, 1, 2 and 3 h.
+inline double normal_scatter(const Neighborhood& nb, const std::vector<Vec3>& normals,
+                             std::size_t nearest = 15, std::size_t stride = 7)
 {
-  const std::size_t m = std::min<std::size_t>(15, nb.k);
+  const std::size_t m = std::min<std::size_t>(nearest, nb.k);
   std::vector<double> per_point, e(m);
-  for (std::size_t i = 0; i < normals.size(); i += 7) {
+  for (std::size_t i = 0; i < normals.size(); i += stride) {
     for (std::size_t a = 0; a < m; ++a)
       e[a] = 1.0 - std::abs(normals[i].dot(normals[nb.neighbors(i)[a]]));
     std::nth_element(e.begin(), e.begin() + std::ptrdiff_t(m / 2), e.end());
