@@ -390,11 +390,12 @@ public:
       internal::signal_normals<ConcurrencyTag>(geometry->coincident.compact(std::move(given)), *geometry);
     internal::Feature_operator_inputs feature_inputs; // the normals' filter, the sheet sides, the gate's σ
     progress.enter_stage(0.1, 0.15);
-    if (feature_operator)
-      feature_inputs = internal::feature_operator_inputs<ConcurrencyTag>(
-        *geometry, *feature_neighborhood, normals, user_normals, s,
-        choose_parameter(get_parameter(np, EMD::internal_np::sheet_sides), static_cast<const std::vector<Vector>*>(nullptr)),
-        std::size_t(std::distance(points.begin(), points.end())));
+    if (feature_operator &&
+        !internal::feature_operator_inputs<ConcurrencyTag>(
+          *geometry, *feature_neighborhood, normals, user_normals, s,
+          choose_parameter(get_parameter(np, EMD::internal_np::sheet_sides), static_cast<const std::vector<Vector>*>(nullptr)),
+          std::size_t(std::distance(points.begin(), points.end())), progress, feature_inputs))
+      return false;
     // the reconstruction's snapping needs the wide neighbourhoods of edge points only
     std::shared_ptr<const internal::Snapping_neighborhood> snapping;
     if (feature_operator)

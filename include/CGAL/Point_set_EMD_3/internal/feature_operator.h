@@ -30,14 +30,14 @@ struct Feature_operator_inputs
 /// the feature-aware ones over `feature_nb`, unless `s.use_given_normals` and
 /// `user_normals`; finds the sheet sides without the user's normals, or takes
 /// `earlier_sides` (an earlier pass's, over `input_size` points); and estimates the
-/// gate's σ unless `s.noise_level` gives it. Releases `feature_nb`'s distances.
+/// gate's σ unless `s.noise_level` gives it, into `out`. Releases `feature_nb`'s
+/// distances. Reports to `progress` after each step; returns false if cancelled.
 template <typename ConcurrencyTag>
-Feature_operator_inputs feature_operator_inputs(const Local_geometry& geometry, Neighborhood& feature_nb,
-                                                std::vector<Vec3>& normals, bool user_normals,
-                                                const Decomposition_settings& s,
-                                                const std::vector<Vec3>* earlier_sides, std::size_t input_size)
+bool feature_operator_inputs(const Local_geometry& geometry, Neighborhood& feature_nb, std::vector<Vec3>& normals,
+                             bool user_normals, const Decomposition_settings& s,
+                             const std::vector<Vec3>* earlier_sides, std::size_t input_size, Progress& progress,
+                             Feature_operator_inputs& out)
 {
-  Feature_operator_inputs out;
   // The normals that do not blend across edges, over larger neighbourhoods
   // (internal/feature_normals.h), oriented like the user's normals if given:
   // their orientation, which a scanner knows, is what a spanning tree gets
@@ -47,11 +47,15 @@ Feature_operator_inputs feature_operator_inputs(const Local_geometry& geometry, 
   if (!user_normals || !s.use_given_normals)
     normals = feature_aware_normals<ConcurrencyTag>(geometry.cloud, feature_nb, normals, noise,
                                                     s.normal_filter_angle, &out.filter_angle);
+  if (!progress.report(0.6))
+    return false;
   // Thin sheets: the spanning tree orients both sides alike, so the sides are
   // found (internal/sheet_orientation.h) or taken from an earlier pass.
   if (!user_normals)
     out.sheet_sides = sheet_sides_of_pass<ConcurrencyTag>(geometry.cloud, feature_nb, geometry.coincident, normals,
                                                           earlier_sides, input_size, noise);
+  if (!progress.report(0.8))
+    return false;
   // The offset gate that keeps the far side of a thin sheet out of the rows,
   // at 2σ from the point's sheet with scale σ (internal/laplacian.h): the plate
   // 3 h thick at σ = 0.5 h went from 1.27 h to 0.17 h, the other shapes within
@@ -59,7 +63,7 @@ Feature_operator_inputs feature_operator_inputs(const Local_geometry& geometry, 
   // noise about the sheet (sheet_noise()) unless the user gives `noise_level`.
   out.gate_sigma = s.noise_level > 0 ? s.noise_level
                                      : sheet_noise<ConcurrencyTag>(geometry.cloud, feature_nb, normals, noise);
-  return out;
+  return progress.report(1.0);
 }
 
 } // namespace internal
