@@ -108,9 +108,9 @@ inline std::vector<double> neighborhood_average(const Neighborhood& nb, std::vec
 
 /// The structure measure as it enters the shock filter (Eq. 20) - a departure
 /// from Eq. 20, which uses D of Eq. 16 directly. On noisy input D has a noise
-/// floor on smooth regions (measured on a cube with Gaussian noise, k = 15: median
-/// 0.011 on the faces at σ = 0.5 h, 0.09 at σ = 1 h, against 0.12 / 0.21 on the
-/// edges), and every face point with D > 0 then biases the mean envelope towards
+/// floor on smooth regions, which grows with the noise towards the values of D on
+/// the edges (measurements: benchmark/README.md, "The structure measure of the shock
+/// filter"), and every face point with D > 0 then biases the mean envelope towards
 /// u or l according to a sign that is itself noise there: the residue gains
 /// low-frequency bumps, which the reconstruction (Eq. 11) turns into
 /// displacements. We therefore (1) average D over the k-neighbourhood
@@ -119,12 +119,12 @@ inline std::vector<double> neighborhood_average(const Neighborhood& nb, std::vec
 /// typical value on the smooth part of the surface), rescale to [0, 1] and clamp
 /// at 0: D' = max(0, D̄ - c·med D̄) / (1 - c·med D̄), with c·med D̄ capped at 0.9.
 /// Note that our D (Eq. 16 halved, see `structure_measure_at()`) is about 1/2 on a
-/// right-angled edge in theory and 0.1-0.2 measured, so (1 ± D')/2 stays near 1/2
+/// right-angled edge in theory and measured far lower, so (1 ± D')/2 stays near 1/2
 /// on edges: the limit of Eq. 22 (m = u or l) is approached only at corners, and
 /// the shock filter acts as a mild bias towards the feature side. Everything is relative, so
-/// the result is independent of the unit of length. Measured (emd_smooth_point_set
-/// defaults, noisy cube, band of 2 h around the edges, RMS / h): σ = 1 h 0.503
-/// with D', 0.516 with D; σ = 0.5 h 0.258 with D', 0.252 with D.
+/// the result is independent of the unit of length. Near the edges of a noisy cube,
+/// D' and D give errors within a few per cent of each other (measurements:
+/// benchmark/README.md, "The structure measure of the shock filter").
 inline std::vector<double> shock_structure_measure(const Neighborhood& nb, const std::vector<double>& D,
                                                    std::size_t smoothing_passes = 2,
                                                    double floor_factor = 1.5)

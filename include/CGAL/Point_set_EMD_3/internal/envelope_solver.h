@@ -66,10 +66,9 @@ enum class Envelope_strategy
 struct Envelope_solver_options : Two_level_settings
 {
   Envelope_strategy strategy = Envelope_strategy::PCG_two_level;
-  /// PCG stops when ||b - A x|| <= tolerance ||b|| on the reduced system.  Measured
-  /// (benchmark/solver_study.cpp): 1e-6 gives a relative 2-norm difference to the exact
-  /// solve of ~1e-6..1.5e-5 and a max difference below 1e-4 of the range of f; 1e-8
-  /// gives ~1e-8..1e-7 (resp. 3e-7).
+  /// PCG stops when ||b - A x|| <= tolerance ||b|| on the reduced system.  The envelopes
+  /// then differ from the exact solve by a small multiple of the tolerance, relative
+  /// (measurements: benchmark/README.md, "The envelope solves' tolerance").
   double tolerance = 1e-6;
   /// PCG_two_level: a call whose anchors are at least this fraction of the points is
   /// solved with the Jacobi preconditioner instead; the coarse space is built only when
@@ -85,7 +84,7 @@ struct Envelope_solver_options : Two_level_settings
   /// `jacobi_anchor_fraction` anchors also uses Jacobi when the other column does: the
   /// block iterates until that column has converged anyway, and the coarse space and
   /// its set-up cost more time and memory than the extra Jacobi iterations
-  /// (benchmark/README.md, "Memory at 100k points: 272 → 136 MiB").
+  /// (benchmark/README.md, "Memory at 100k points: 272 → 136 MiB (seventh session)").
   double jacobi_partner_factor = 2.0 / 3.0;
   int max_iterations = 2000;
   /// When PCG does not converge within max_iterations, fall back to Direct.

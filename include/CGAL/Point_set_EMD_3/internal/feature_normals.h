@@ -3,7 +3,8 @@
 // Normals that do not average across sharp edges, and the noise level they are
 // judged against, for the feature-aware operator of the denoising (see
 // `Point_set_mode_decomposition`, `feature_aware_laplacian`). Measurements behind
-// each step: benchmark/README.md, "Denoising quality", "What was built, and what was tried".
+// each step: benchmark/README.md, "Denoising quality (`denoising_quality`)", "What was
+// built, and what was tried".
 
 #ifndef CGAL_POINT_SET_EMD_3_INTERNAL_FEATURE_NORMALS_H
 #define CGAL_POINT_SET_EMD_3_INTERNAL_FEATURE_NORMALS_H
@@ -73,8 +74,9 @@ inline double sheet_level(const std::vector<double>& off, double bandwidth)
 /// The noise level σ̂ of a point set: the median over the points of the RMS
 /// distance of each point and its 5 nearest neighbours to their plane, corrected
 /// for the degrees of freedom of the fit. So few neighbours lie on one side of a
-/// sheet as thin as 3 h, where the k-neighbourhoods take in both (σ̂ = 0.43 h
-/// instead of 1.0 h on the thin plate at σ = 0.5 h; benchmark/README.md).
+/// sheet as thin as 3 h, where the k-neighbourhoods take in both and read far more
+/// than the noise (measurements: benchmark/README.md, "What was built, and what was
+/// tried").
 template <typename ConcurrencyTag>
 double plane_fit_noise(const Local_points& cloud, const Neighborhood& nb)
 {
@@ -234,8 +236,8 @@ void face_vote_normals(const Local_points& cloud, const Neighborhood& nb, std::v
 /// the median angle between its normal and those of its `nearest` nearest
 /// neighbours (at most nb.k). A fixed 15, not the decomposition's k, so that the
 /// filter's tier does not change with k; one point in 7 is sample enough for a
-/// median. The shifted-neighbourhood normals of the fillet part read 1.6°, 3.4°,
-/// 7.3° and 11.4° at σ = 0.5, 1, 2 and 3 h.
+/// median. It grows with the noise (measurements: benchmark/README.md, "The normal
+/// filter and a 45° chamfer (fifth session)").
 inline double normal_scatter(const Neighborhood& nb, const std::vector<Vec3>& normals,
                              std::size_t nearest = 15, std::size_t stride = 7)
 {
@@ -256,12 +258,11 @@ inline double normal_scatter(const Neighborhood& nb, const std::vector<Vec3>& no
 /// The default angular scale of the normals' filter, in degrees, from the scatter
 /// of the shifted-neighbourhood normals (`normal_scatter()`, radians): 20° below 4°,
 /// 25° below 5°, 30° (the votes' angle) above. At 30° a neighbour across a 45° edge
-/// keeps the weight exp(-2.4) = 0.09 and the filter blends the faces of a 45° chamfer
-/// (fillet part, σ = 0.5 h, k = 30: edge band 0.192 h, 0.134 h at 25°); at σ = 1 h,
-/// where the scatter reads 3.4°, 25° still blended them (k = 30: 0.323 h, 0.253 h at
-/// 20°). Under heavy noise the sharper filters lost (octahedron, σ = 2 h, k = 30:
-/// 0.589 h at 25° against 0.534 h; the plate at σ = 3 h went worse than the noisy
-/// input at 20°), hence the tiers (benchmark/README.md, "The normal filter").
+/// keeps the weight exp(-2.4) = 0.09 and the filter blends the faces of a 45° chamfer;
+/// at σ = 1 h, whose scatter lies just under 4°, 25° still blended them. Under heavy
+/// noise the sharper filters lost, hence the tiers (measurements: benchmark/README.md,
+/// "The normal filter and a 45° chamfer (fifth session)" and "The normal filter at
+/// σ = 1 h: a 20° tier (sixth session, 67dd34f)").
 inline double default_normal_filter_angle(double scatter)
 {
   const double degree = CGAL_PI / 180.0;
@@ -306,10 +307,10 @@ std::vector<Vec3> feature_aware_normals(const Local_points& cloud, const Neighbo
 /// iterated from `sigma0` to a fixed point, over the neighbourhoods `nb` (those of
 /// the feature-aware normals). The trim keeps the far side of a thin sheet out;
 /// starting from the 5-neighbour estimate, which lies low under heavy noise (a blob
-/// of 6 points fits a plane too well), the iteration widens the window. Measured on
-/// a noisy plane (test_decomposition): 0.97 σ at σ = 0.25 h, 0.92 σ at 1 h, 0.65 σ
-/// at 3 h, where neighbours chosen by distance in 3-D are biased towards the
-/// point's own offset (the 15 nearest gave 0.44 σ there).
+/// of 6 points fits a plane too well), the iteration widens the window. On a noisy
+/// plane it reads close to σ up to σ = h and lower under heavy noise, where
+/// neighbours chosen by distance in 3-D are biased towards the point's own offset
+/// (measurements: benchmark/README.md, "The noise about a sheet").
 template <typename ConcurrencyTag>
 double sheet_noise(const Local_points& cloud, const Neighborhood& nb, const std::vector<Vec3>& normals,
                    double sigma0)
@@ -363,7 +364,8 @@ double sheet_noise(const Local_points& cloud, const Neighborhood& nb, const std:
 /// Size of the neighbourhoods of `feature_aware_normals()`: 60 points, or k if
 /// larger (and at most the other points: `build_local_geometry()` caps it). The
 /// votes need many neighbours of each face near an edge; the decomposition's k
-/// (15-30) is too few (benchmark/README.md).
+/// (15-30) is too few (measurements: benchmark/README.md, "What was built, and what
+/// was tried").
 inline std::size_t feature_neighborhood_size(std::size_t k)
 {
   return std::max<std::size_t>(k, 60);

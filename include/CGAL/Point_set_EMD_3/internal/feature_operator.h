@@ -41,7 +41,8 @@ bool feature_operator_inputs(const Local_geometry& geometry, Neighborhood& featu
   // The normals that do not blend across edges, over larger neighbourhoods
   // (internal/feature_normals.h), oriented like the user's normals if given:
   // their orientation, which a scanner knows, is what a spanning tree gets
-  // wrong on thin sheets (benchmark/README.md, "Oriented normals and thin sheets").
+  // wrong on thin sheets (benchmark/README.md, "Oriented normals and thin sheets
+  // (3256c4e)").
   const double noise = plane_fit_noise<ConcurrencyTag>(geometry.cloud, geometry.neighborhood);
   std::vector<double>().swap(feature_nb.squared_distance); // only the indices are used
   if (!user_normals || !s.use_given_normals)
@@ -57,10 +58,11 @@ bool feature_operator_inputs(const Local_geometry& geometry, Neighborhood& featu
   if (!progress.report(0.8))
     return false;
   // The offset gate that keeps the far side of a thin sheet out of the rows,
-  // at 2σ from the point's sheet with scale σ (internal/laplacian.h): the plate
-  // 3 h thick at σ = 0.5 h went from 1.27 h to 0.17 h, the other shapes within
-  // ±3 % (benchmark/README.md, "What was built, and what was tried"). σ is the
-  // noise about the sheet (sheet_noise()) unless the user gives `noise_level`.
+  // at 2σ from the point's sheet with scale σ (internal/laplacian.h): it mends
+  // the thin plate under light noise and leaves the other shapes nearly as they
+  // were (measurements: benchmark/README.md, "Choices the paper leaves open" and
+  // "What was built, and what was tried"). σ is the noise about the sheet
+  // (sheet_noise()) unless the user gives `noise_level`.
   out.gate_sigma = s.noise_level > 0 ? s.noise_level
                                      : sheet_noise<ConcurrencyTag>(geometry.cloud, feature_nb, normals, noise);
   return progress.report(1.0);

@@ -222,7 +222,8 @@ inline void correct_moments(const std::vector<Vec2>& t, std::vector<double>& w)
 /// at about 18°). It is applied after the moment correction, relative to the
 /// row's largest factor, so that a row keeps the weights of its own face and does
 /// not renormalise them: a renormalised row amplifies the noise of its few
-/// remaining neighbours (benchmark/README.md, "Denoising quality", "What was built, and what was tried").
+/// remaining neighbours (benchmark/README.md, "Denoising quality (`denoising_quality`)",
+/// "What was built, and what was tried").
 struct Feature_weights
 {
   const std::vector<Vec3>* normals = nullptr; ///< oriented unit normals; none: no factor
@@ -239,10 +240,10 @@ struct Feature_weights
 /// sheet: the mode of the offsets of the neighbours of like normal, found by mean
 /// shift from the point's own offset (0) with bandwidth 1.5 σ. Relative to the
 /// point itself, its own noise would cut the neighbours on the far side of it from
-/// the surface (cube, σ = 3 h: 1.91 h instead of 1.14 h without a gate); relative to
-/// the median, the far sheet, which holds up to 11 of the 15 neighbours of a point
-/// of the 3 h plate, would set the level (plate, σ = 0.5 h: 0.84 h; 0.18 h with
-/// the mode; benchmark/README.md).
+/// the surface (under heavy noise such a gate did worse than none); relative to the
+/// median, the far sheet, which can hold most of the neighbours of a point of a
+/// thin sheet, would set the level (measurements: benchmark/README.md, "What was
+/// built, and what was tried").
 inline void apply_offset_gate(const Local_points& cloud, const Neighborhood& nb, const std::vector<Vec3>& N,
                               const Feature_weights& fw, std::size_t i, std::vector<double>& lg)
 {

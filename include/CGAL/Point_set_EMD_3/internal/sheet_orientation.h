@@ -4,7 +4,8 @@
 // orients both sides of a sheet a few spacings thick alike, so the normal factor
 // of the Laplacian cannot cut the far side out of a row. This test finds the
 // points that see a second layer of points close along their normal and points
-// their normals away from it (benchmark/README.md, "Thin sheets without normals").
+// their normals away from it (benchmark/README.md, "Thin sheets without normals
+// (bb138a3)").
 
 #ifndef CGAL_POINT_SET_EMD_3_INTERNAL_SHEET_ORIENTATION_H
 #define CGAL_POINT_SET_EMD_3_INTERNAL_SHEET_ORIENTATION_H
@@ -298,8 +299,9 @@ std::vector<Vec3> sheet_sides_of_pass(const Local_points& cloud, const Neighborh
       sides = coincident.compact(std::vector<Vec3>(*earlier));
     }
   } else {
-    // σ̂ for the gap: the one-sided noise, which the other layer does not widen (the
-    // plate at σ = h: 1.03 σ, against 1.76 σ for sheet_noise()).
+    // σ̂ for the gap: the one-sided noise, which the other layer does not widen as
+    // it widens sheet_noise() (measurements: benchmark/README.md, "Thin sheets
+    // without normals (bb138a3)").
     const double sigma = one_sided_noise<ConcurrencyTag>(cloud, nb, normals, 1.5 * plane_noise);
     sides = detect_sheet_sides<ConcurrencyTag>(cloud, nb, normals, 1.2 * sigma);
   }

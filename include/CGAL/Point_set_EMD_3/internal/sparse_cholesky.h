@@ -46,9 +46,11 @@ namespace internal {
 /// Pᵀ(L̃ L̃ᵀ)⁻¹P with L̃ the rounded factor, is fixed and symmetric to double rounding; it
 /// differs from A⁻¹ by about the float rounding times the condition number of A, which
 /// a preconditioner tolerates (the envelope solves of Table 1 take the same iteration
-/// counts).  It streams half the bytes of CHOLMOD's double-precision solve, which also
-/// makes two BLAS-2 calls (dtrsv, dgemv) per supernode and substitution: the coarse
-/// solves of the envelope V-cycle read their factor twice per iteration.
+/// counts; measurements: benchmark/README.md, "2026-12-17 (third session), ce7fe8f:
+/// single-precision coarse solves").  It streams half the bytes of CHOLMOD's
+/// double-precision solve, which also makes two BLAS-2 calls (dtrsv, dgemv) per
+/// supernode and substitution: the coarse solves of the envelope V-cycle read their
+/// factor twice per iteration.
 class Single_precision_supernodal_factor
 {
 public:
