@@ -56,7 +56,7 @@ namespace CGAL {
      (`noise_level`, given or estimated on the first pass) is at least 0.95 times the
      mean spacing of the points as the first pass finds it (σ ≥ 2 h or so). A fourth
      pass lowered the octahedron's error at σ = 2 h, k = 30 from 0.60 h to 0.53 h
-     (benchmark/README.md, "Heavy noise"); σ ≤ 1 h reads σ ≤ 0.83 times the spacing,
+     (benchmark/README.md, "Heavy noise: a fourth pass"); σ ≤ 1 h reads σ ≤ 0.83 times the spacing,
      and keeps 3 passes.
    - `noise_level` (σ of the offset gate that keeps the far side of a thin sheet
      out of the operator): estimated on the first pass and kept for the later
@@ -76,7 +76,7 @@ namespace CGAL {
    offset gate keeps them apart, which it cannot once σ approaches a third of the
    thickness (a 3 h plate at σ = h: 1.25 h RMS without normals, 0.30 h with jet
    normals oriented by the true side, as a scanner's viewpoints orient them;
-   jet smoothing 0.78 h; benchmark/README.md, "Oriented normals and thin sheets").
+   jet smoothing 0.78 h; benchmark/README.md, "Oriented normals and thin sheets (3256c4e)").
 
    \tparam ConcurrencyTag `CGAL::Sequential_tag` or `CGAL::Parallel_tag`.
    \tparam PointRange a model of `Range`; the value type of its iterator is the key type

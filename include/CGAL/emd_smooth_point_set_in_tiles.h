@@ -48,7 +48,7 @@ namespace CGAL {
    of μ and τ) from its own points, and decides for itself whether the noise is heavy
    enough for a fourth pass (`number_of_passes`), so tiles of a cloud near that threshold
    may run 3 and 4 passes side by side. With the default tiles the difference is about
-   0.015 h RMS at 1M points at σ = 0.5 h, everywhere alike (benchmark/README.md, "Tiles"); a
+   0.015 h RMS at 1M points at σ = 0.5 h, everywhere alike (benchmark/README.md, "Tiles (`tiles`, issue 22)"); a
    halo over the whole cloud gives bitwise the untiled result.
 
    \tparam ConcurrencyTag `CGAL::Sequential_tag` or `CGAL::Parallel_tag`.
