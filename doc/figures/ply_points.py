@@ -7,6 +7,12 @@ import numpy as np
 
 
 def read_binary_ply_xyz(path):
+    properties = read_binary_ply(path)
+    return np.stack([properties["x"], properties["y"], properties["z"]], axis=1)
+
+
+def read_binary_ply(path):
+    """Every vertex property of the file, by name."""
     with open(path, "rb") as f:
         names, count = [], 0
         while True:
@@ -23,4 +29,4 @@ def read_binary_ply_xyz(path):
             elif line == "end_header":
                 break
         data = np.frombuffer(f.read(8 * len(names) * count), dtype="<f8").reshape(count, len(names))
-    return data[:, [names.index("x"), names.index("y"), names.index("z")]]
+    return {name: data[:, c] for c, name in enumerate(names)}
