@@ -233,7 +233,8 @@ static void test_solvers_with_coordinates()
   // interpolate_pair(), as decompose_signal() calls it: the two envelopes are solved as
   // the two columns of one block PCG (products shared, coarse factors and solves
   // concurrent with TBB), and must equal two interpolate() calls, whatever the strategy
-  // each pair member takes (Jacobi and two-level columns in one block).
+  // each pair member takes (Jacobi and two-level columns in one block), unless the
+  // partner rule applies (jacobi_partner_factor, checked below).
   std::vector<std::size_t> sparse_minima; // about 12 of the minima
   for (std::size_t t = 0; t < P.minima.size(); t += std::max<std::size_t>(1, P.minima.size() / 12))
     sparse_minima.push_back(P.minima[t]);
@@ -266,39 +267,47 @@ static void test_solvers_with_coordinates()
             "  and the same PCG iterations (upper, lower)", double(its_upper) + 1e-3 * its_lower);
     }
 
-  // A pair whose second member is nearly as densely anchored as a Jacobi first one
-  // takes Jacobi for both (jacobi_partner_factor): each column then follows bitwise
-  // a Jacobi solve of its own. Below the factor, the second keeps the two-level
-  // preconditioner and follows its own solve by default.
+  // A pair whose second member has nearly as many anchors as a Jacobi first one takes
+  // Jacobi for both (jacobi_partner_factor): each column then follows bitwise a Jacobi
+  // solve of its own, and the second needs at most about 1.5 times the first's
+  // iterations. With fewer, the second keeps the two-level preconditioner.
   EI::Envelope_solver_options jacobi_options = sequential_options;
   jacobi_options.strategy = EI::Envelope_strategy::PCG_jacobi;
   EI::Envelope_solver jacobi_alone(L, nb.index, jacobi_options, &xyz);
-  const double dense_count = by_default.jacobi_anchor_fraction * double(n);
-  check(double(P.minima.size()) >= dense_count, "the minima are densely anchored too (fraction)",
-        double(P.minima.size()) / double(n));
-  for (double share : {0.5 * (1.0 + by_default.jacobi_partner_factor), 0.75 * by_default.jacobi_partner_factor}) {
-    const std::size_t count = std::size_t(share * dense_count);
-    std::vector<std::size_t> lower; // `count` of the minima, evenly spread
+  auto spread = [](const std::vector<std::size_t>& from, std::size_t count) { // `count` of them, evenly
+    std::vector<std::size_t> out;
     for (std::size_t t = 0; t < count; ++t)
-      lower.push_back(P.minima[t * P.minima.size() / count]);
+      out.push_back(from[t * from.size() / count]);
+    return out;
+  };
+  const double dense_count = by_default.jacobi_anchor_fraction * double(n);
+  check(double(maxima.size()) >= 1.1 * dense_count && double(P.minima.size()) >= dense_count,
+        "the maxima and minima are densely anchored (fraction of the points)", double(P.minima.size()) / double(n));
+  const std::vector<std::size_t> upper_anchors = spread(maxima, std::size_t(1.1 * dense_count));
+  for (double share : {0.5 * (1.0 + by_default.jacobi_partner_factor), 0.75 * by_default.jacobi_partner_factor}) {
+    const std::vector<std::size_t> lower = spread(P.minima, std::size_t(share * double(upper_anchors.size())));
     const bool near = share >= by_default.jacobi_partner_factor;
-    const double m = 0.1 * mean_diag;
-    const auto both = paired.interpolate_pair(maxima, lower, f, m);
-    const EI::Envelope_strategy lower_strategy = paired.last_second_report().strategy;
-    const Eigen::VectorXd upper = jacobi_alone.interpolate(maxima, f, m);
-    const Eigen::VectorXd lower_alone =
-      near ? jacobi_alone.interpolate(lower, f, m) : sequential.interpolate(lower, f, m);
-    const std::string what = "Eq. 18-19, " + std::to_string(maxima.size()) + " and " + std::to_string(lower.size()) +
-      " anchors (" + std::to_string(share).substr(0, 4) + " of the Jacobi threshold)";
-    check(paired.last_report().strategy == EI::Envelope_strategy::PCG_jacobi &&
-            lower_strategy == (near ? EI::Envelope_strategy::PCG_jacobi : EI::Envelope_strategy::PCG_two_level),
-          what + (near ? ": Jacobi for both" : ": Jacobi, then two-level"));
-    const double diff = std::max((both.first - upper).norm() / upper.norm(),
-                                 (both.second - lower_alone).norm() / lower_alone.norm());
-    check(diff == 0., "  each column bitwise as its own solve with that preconditioner (rel. difference)", diff);
-    const Eigen::VectorXd ge = exact.interpolate(lower, f, m);
-    check((ge - both.second).norm() / ge.norm() < 1e-4, "  second column vs direct (rel. 2-norm, bound 1e-4)",
-          (ge - both.second).norm() / ge.norm());
+    for (double m : {0.0, 0.1 * mean_diag}) {
+      const auto both = paired.interpolate_pair(upper_anchors, lower, f, m);
+      const int its_upper = paired.last_report().iterations, its_lower = paired.last_second_report().iterations;
+      const EI::Envelope_strategy lower_strategy = paired.last_second_report().strategy;
+      const Eigen::VectorXd upper = jacobi_alone.interpolate(upper_anchors, f, m);
+      const Eigen::VectorXd lower_alone =
+        near ? jacobi_alone.interpolate(lower, f, m) : sequential.interpolate(lower, f, m);
+      const std::string what = std::string(m == 0 ? "Eq. 9, " : "Eq. 18-19, ") + std::to_string(upper_anchors.size()) +
+        " and " + std::to_string(lower.size()) + " anchors";
+      check(double(lower.size()) < dense_count && paired.last_report().strategy == EI::Envelope_strategy::PCG_jacobi &&
+              lower_strategy == (near ? EI::Envelope_strategy::PCG_jacobi : EI::Envelope_strategy::PCG_two_level),
+            what + (near ? ": Jacobi for both" : ": Jacobi, then two-level"));
+      const double diff = std::max((both.first - upper).norm() / upper.norm(),
+                                   (both.second - lower_alone).norm() / lower_alone.norm());
+      check(diff == 0., "  each column bitwise as its own solve with that preconditioner (rel. difference)", diff);
+      const Eigen::VectorXd ge = exact.interpolate(lower, f, m);
+      check((ge - both.second).norm() / ge.norm() < 1e-4, "  second column vs direct (rel. 2-norm, bound 1e-4)",
+            (ge - both.second).norm() / ge.norm());
+      check(!near || its_lower <= 2 * its_upper, "  Jacobi iterations, second / first column",
+            double(its_lower) / double(its_upper));
+    }
   }
 
   const double tau = 0.1 * mean_diag;

@@ -110,6 +110,14 @@ def test_detect_feature_points_finds_the_corners_of_a_cube():
     assert sum(found) >= 5  # measured: 6 of 8
 
 
+def test_detect_feature_points_with_fewer_than_four_imfs_defaults_to_all_of_them():
+    # number_of_imfs < 4 without feature_threshold: t = number_of_imfs, as in C++
+    p, _ = cube(n_side=30, sigma=0.1)
+    by_default = emd.detect_feature_points(p, 15, number_of_imfs=3)
+    explicit = emd.detect_feature_points(p, 15, number_of_imfs=3, feature_threshold=3)
+    assert by_default.size > 0 and np.array_equal(by_default, explicit)
+
+
 def test_enhance_amplifies_the_first_imf():
     p, _ = sphere(n=3000, sigma=0.5)
     out = emd.enhance(p, 15, [2.0, 1.0, 1.0])

@@ -669,7 +669,7 @@ private:
       throw Invalid_input("the decomposition has not been computed");
   }
 
-  std::shared_ptr<internal::Local_geometry> m_geometry;
+  std::shared_ptr<internal::Local_geometry> m_geometry; // without its frames and distances
   internal::Sp_row_matrix m_L;
   // over the distinct points (internal/coincident_points.h) ...
   std::vector<Vector> m_normals;

@@ -50,7 +50,8 @@ enum class Envelope_strategy
   /// block-Jacobi smoothing (point Jacobi without point coordinates) and a coarse-space
   /// correction.  The coarse space (smoothed aggregation over the kNN graph)
   /// is built once, by the first call that needs it (densely anchored calls use Jacobi,
-  /// see `Envelope_solver_options::jacobi_anchor_fraction`); per call, the small coarse matrix
+  /// see `Envelope_solver_options::jacobi_anchor_fraction` and `jacobi_partner_factor`);
+  /// per call, the small coarse matrix
   /// P̂ᵀ((LᵀL)_FF + m²D)P̂ (P̂ = prolongation with anchor rows removed) is factorised.
   /// With the linear coarse space (point coordinates given) the iteration count hardly
   /// depends on the anchor density, and the block smoother lowers it; with the constant
@@ -78,12 +79,14 @@ struct Envelope_solver_options : Two_level_settings
   /// (three products and a coarse solve each) with their per-call set-up, and no coarse
   /// space has to be built; on the second level Jacobi needs far more iterations, so the
   /// threshold lies between the anchor fractions of the two levels (measurements:
-  /// benchmark/README.md, "Jacobi for densely anchored envelopes").  0 disables.
+  /// benchmark/README.md, "Jacobi for densely anchored envelopes").  0 disables it, and
+  /// the pair rule of `jacobi_partner_factor` with it.
   double jacobi_anchor_fraction = 0.03;
-  /// In a pair of envelopes solved as one block, a column with at least this times
-  /// `jacobi_anchor_fraction` anchors also uses Jacobi when the other column does: the
-  /// block iterates until that column has converged anyway, and the coarse space and
-  /// its set-up cost more time and memory than the extra Jacobi iterations
+  /// In a pair of envelopes solved as one block, a column with at least this times the
+  /// anchors of the other column also uses Jacobi when the other does (Jacobi's
+  /// iterations grow about as 1/anchors, so it needs at most about 1.5 times the
+  /// other's): the block iterates until that column has converged anyway, and the
+  /// coarse space and its set-up cost more time and memory than the extra iterations
   /// (benchmark/README.md, "Memory at 100k points: 272 → 136 MiB (seventh session)").
   double jacobi_partner_factor = 2.0 / 3.0;
   int max_iterations = 2000;
@@ -191,9 +194,9 @@ public:
   }
 
   /// The upper and lower envelopes of one sifting step: `interpolate(maxima, f, m,
-  /// upper_guess)` and `interpolate(minima, f, m, lower_guess)`, with the same results,
-  /// except that a member nearly as densely anchored as a Jacobi partner takes Jacobi
-  /// too (`Envelope_solver_options::jacobi_partner_factor`).
+  /// upper_guess)` and `interpolate(minima, f, m, lower_guess)`, bitwise the same results,
+  /// unless a member nearly as densely anchored as a Jacobi partner takes Jacobi too
+  /// (`Envelope_solver_options::jacobi_partner_factor`); then within the solver's tolerance.
   /// The iterative strategies solve the two systems as the two columns of one block
   /// PCG: every product with L, Lᵀ and the prolongation reads the matrix once for both
   /// (the products are memory-bound, so a pass for two columns costs much less than two
@@ -460,14 +463,18 @@ private:
     // a pair's column that is nearly as densely anchored as a Jacobi partner takes
     // Jacobi too: the block iterates until the partner converges anyway
     bool dense[2] = {false, false};
-    for (Eigen::Index c = 0; c < r; ++c)
-      dense[c] = densely_anchored(sys[std::size_t(c)]->is_anchor, 1.0);
+    double anchors[2] = {0., 0.};
+    for (Eigen::Index c = 0; c < r; ++c) {
+      const std::vector<char>& a = sys[std::size_t(c)]->is_anchor;
+      anchors[c] = double(std::count(a.begin(), a.end(), char(1)));
+      dense[c] = densely_anchored(a);
+    }
     for (Eigen::Index c = 0; c < r; ++c) {
       const Envelope_system& s = *sys[std::size_t(c)];
-      const bool partner_jacobi = r == 2 && dense[1 - c];
+      const bool near_partner = r == 2 && dense[1 - c] && m_options.jacobi_anchor_fraction > 0. &&
+        anchors[c] >= m_options.jacobi_partner_factor * anchors[1 - c];
       const bool jacobi = strategy == Envelope_strategy::PCG_jacobi ||
-        (strategy == Envelope_strategy::PCG_two_level &&
-         (dense[c] || (partner_jacobi && densely_anchored(s.is_anchor, m_options.jacobi_partner_factor))));
+        (strategy == Envelope_strategy::PCG_two_level && (dense[c] || near_partner));
       coarse[c] = strategy == Envelope_strategy::PCG_two_level && !jacobi;
       reports[std::size_t(c)]->strategy = jacobi ? Envelope_strategy::PCG_jacobi : strategy;
       D.col(c) = s.D;
@@ -576,10 +583,10 @@ private:
     return g;
   }
 
-  // At least `factor` x `jacobi_anchor_fraction` of the points are anchors.
-  bool densely_anchored(const std::vector<char>& is_anchor, double factor) const
+  // At least `jacobi_anchor_fraction` of the points are anchors (Jacobi is then used).
+  bool densely_anchored(const std::vector<char>& is_anchor) const
   {
-    const double fraction = factor * m_options.jacobi_anchor_fraction;
+    const double fraction = m_options.jacobi_anchor_fraction;
     const double anchors = double(std::count(is_anchor.begin(), is_anchor.end(), char(1)));
     return fraction > 0. && m_L.rows() > 0 && anchors >= fraction * double(m_L.rows());
   }

@@ -241,6 +241,7 @@ void face_vote_normals(const Local_points& cloud, const Neighborhood& nb, std::v
 inline double normal_scatter(const Neighborhood& nb, const std::vector<Vec3>& normals,
                              std::size_t nearest = 15, std::size_t stride = 7)
 {
+  CGAL_precondition(stride > 0);
   const std::size_t m = std::min<std::size_t>(nearest, nb.k);
   std::vector<double> per_point, e(m);
   for (std::size_t i = 0; i < normals.size(); i += stride) {

@@ -65,7 +65,7 @@ bool feature_operator_inputs(const Local_geometry& geometry, Neighborhood& featu
   // (sheet_noise()) unless the user gives `noise_level`.
   out.gate_sigma = s.noise_level > 0 ? s.noise_level
                                      : sheet_noise<ConcurrencyTag>(geometry.cloud, feature_nb, normals, noise);
-  return progress.report(1.0);
+  return progress.report(0.9); // compute() reports the stage's end
 }
 
 } // namespace internal

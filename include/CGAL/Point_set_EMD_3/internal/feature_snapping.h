@@ -27,6 +27,13 @@ namespace internal {
 constexpr double snapping_angle_degrees = 30.0;
 constexpr std::size_t snapping_min_group = 6;
 
+/// cos(snapping angle), computed in one place so that the row filter and the
+/// snapping compare against the same value.
+inline double snapping_cos()
+{
+  return std::cos(snapping_angle_degrees * CGAL_PI / 180.0);
+}
+
 /// The rows of the neighbourhoods the snapping can use: those of the points with at
 /// least `snapping_min_group` neighbours on other faces (normals more than the
 /// snapping angle away, and not nearly opposite). Every other point keeps its
@@ -41,14 +48,14 @@ struct Snapping_neighborhood
 
 inline Snapping_neighborhood snapping_neighborhood(const Neighborhood& nb, const std::vector<Vec3>& normals)
 {
-  const double c = std::cos(snapping_angle_degrees * CGAL_PI / 180.0);
+  const double c = snapping_cos();
   Snapping_neighborhood out;
   out.rows.k = nb.k;
   for (std::size_t i = 0; i < nb.size(); ++i) {
     std::size_t others = 0;
     for (std::size_t a = 0; a < nb.k; ++a) {
       const double d = normals[i].dot(normals[nb.neighbors(i)[a]]);
-      others += (d <= c && d >= -0.5) ? 1 : 0; // the groups' members in snap_to_neighbor_faces()
+      others += (!(d > c) && !(d < -0.5)) ? 1 : 0; // the complement of snap_to_neighbor_faces()'s two skips
     }
     if (others < snapping_min_group)
       continue;
@@ -78,7 +85,7 @@ std::vector<Vec3> snap_to_neighbor_faces(const std::vector<Vec3>& points, const 
                                          const Snapping_neighborhood& snb, double max_move)
 {
   const std::size_t k = snb.rows.k, min_group = snapping_min_group;
-  const double c = std::cos(snapping_angle_degrees * CGAL_PI / 180.0);
+  const double c = snapping_cos();
   std::vector<Vec3> out = points;
   for_each_index<ConcurrencyTag>(0, snb.point.size(), [&](std::size_t row) {
     const std::size_t i = snb.point[row];

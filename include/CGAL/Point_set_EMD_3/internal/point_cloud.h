@@ -139,7 +139,11 @@ struct Neighborhood
 
   std::size_t size() const { return k == 0 ? 0 : index.size() / k; }
   const Neighbor_index* neighbors(std::size_t i) const { return index.data() + i * k; }
-  const double* squared_distances(std::size_t i) const { return squared_distance.data() + i * k; }
+  const double* squared_distances(std::size_t i) const
+  {
+    CGAL_assertion(!squared_distance.empty()); // released by a finished decomposition
+    return squared_distance.data() + i * k;
+  }
 };
 
 template <typename ConcurrencyTag>
