@@ -467,12 +467,12 @@ private:
     for (Eigen::Index c = 0; c < r; ++c) {
       const std::vector<char>& a = sys[std::size_t(c)]->is_anchor;
       anchors[c] = double(std::count(a.begin(), a.end(), char(1)));
-      dense[c] = densely_anchored(a);
+      dense[c] = densely_anchored(anchors[c]);
     }
     for (Eigen::Index c = 0; c < r; ++c) {
       const Envelope_system& s = *sys[std::size_t(c)];
-      const bool near_partner = r == 2 && dense[1 - c] && m_options.jacobi_anchor_fraction > 0. &&
-        anchors[c] >= m_options.jacobi_partner_factor * anchors[1 - c];
+      const bool near_partner =
+        r == 2 && dense[1 - c] && anchors[c] >= m_options.jacobi_partner_factor * anchors[1 - c];
       const bool jacobi = strategy == Envelope_strategy::PCG_jacobi ||
         (strategy == Envelope_strategy::PCG_two_level && (dense[c] || near_partner));
       coarse[c] = strategy == Envelope_strategy::PCG_two_level && !jacobi;
@@ -583,11 +583,10 @@ private:
     return g;
   }
 
-  // At least `jacobi_anchor_fraction` of the points are anchors (Jacobi is then used).
-  bool densely_anchored(const std::vector<char>& is_anchor) const
+  // `anchors` are at least `jacobi_anchor_fraction` of the points (Jacobi is then used).
+  bool densely_anchored(double anchors) const
   {
     const double fraction = m_options.jacobi_anchor_fraction;
-    const double anchors = double(std::count(is_anchor.begin(), is_anchor.end(), char(1)));
     return fraction > 0. && m_L.rows() > 0 && anchors >= fraction * double(m_L.rows());
   }
 

@@ -40,6 +40,13 @@ inline double snapping_cos()
 /// position in `snap_to_neighbor_faces()`, so only these rows are kept; away from
 /// edges that is most points, and the lists are the largest arrays alive in the
 /// envelope solves.
+/// A neighbour with normal product `d` (with cos(snapping angle) `c`) on another
+/// face: neither on the point's own face nor on the far side of a thin sheet.
+inline bool on_other_face(double d, double c)
+{
+  return !(d > c) && !(d < -0.5);
+}
+
 struct Snapping_neighborhood
 {
   std::vector<Neighbor_index> point; ///< the point of each kept row
@@ -55,7 +62,7 @@ inline Snapping_neighborhood snapping_neighborhood(const Neighborhood& nb, const
     std::size_t others = 0;
     for (std::size_t a = 0; a < nb.k; ++a) {
       const double d = normals[i].dot(normals[nb.neighbors(i)[a]]);
-      others += (!(d > c) && !(d < -0.5)) ? 1 : 0; // the complement of snap_to_neighbor_faces()'s two skips
+      others += on_other_face(d, c) ? 1 : 0;
     }
     if (others < snapping_min_group)
       continue;
@@ -109,7 +116,7 @@ std::vector<Vec3> snap_to_neighbor_faces(const std::vector<Vec3>& points, const 
         ++own;
         continue;
       }
-      if (d < -0.5)
+      if (!on_other_face(d, c))
         continue;
       Group* g = nullptr;
       for (Group& h : groups)
