@@ -1,6 +1,7 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
 //
-// Foundation functions under change of scale and origin, on bad input, with
+// Foundation functions under change of scale and origin, and of the order of the
+// points (bitwise the same results), on bad input, with
 // both orders of named parameters, and under cancellation through `callback`;
 // every public function on clouds with exact and near duplicates; and a
 // randomized test: every public function on a few hundred small awkward clouds
@@ -20,6 +21,8 @@
 #include <functional>
 #include <limits>
 #include <map>
+#include <numeric>
+#include <random>
 #include <thread>
 
 using namespace EMD_test;
@@ -59,6 +62,56 @@ static void test_invariance()
     x *= s;
   const double rel = max_abs_difference(ma.f, fb_rescaled) / max_abs(ma.f);
   check(rel < 1e-6, "normalised signal unchanged (max diff / max |f|)", rel);
+}
+
+// The points are processed in a spatial order of their own (internal/coincident_points.h,
+// spatial_order()), so the order of the input cannot change the results: a shuffled
+// cloud gives bitwise the shuffled results.
+static void test_input_order()
+{
+  std::cout << "Input order" << std::endl;
+  const std::vector<Point_with_normal> pwn = noisy_cube(1.0, 0.03, 0.01, 5);
+  const std::size_t n = pwn.size();
+  std::vector<std::size_t> shuffle(n); // shuffled[i] = pwn[shuffle[i]]
+  std::iota(shuffle.begin(), shuffle.end(), std::size_t(0));
+  std::shuffle(shuffle.begin(), shuffle.end(), std::mt19937(11));
+  std::vector<Point_with_normal> shuffled;
+  for (std::size_t j : shuffle)
+    shuffled.push_back(pwn[j]);
+  Indexed_cloud a(pwn), b(shuffled);
+  // the feature-aware denoising, three passes, in parallel
+  CGAL::emd_smooth_point_set<CGAL::Parallel_if_available_tag>(a.indices, k, CGAL::parameters::point_map(a.point_map()));
+  CGAL::emd_smooth_point_set<CGAL::Parallel_if_available_tag>(b.indices, k, CGAL::parameters::point_map(b.point_map()));
+  std::size_t differ = 0;
+  for (std::size_t i = 0; i < n; ++i)
+    for (int c = 0; c < 3; ++c) {
+      const double x = b.points[i][c], y = a.points[shuffle[i]][c];
+      differ += std::memcmp(&x, &y, sizeof(double)) != 0;
+    }
+  check(differ == 0, "emd_smooth_point_set of the shuffled cloud: the shuffled output, bitwise (coordinates differing)",
+        double(differ));
+  Indexed_cloud c(pwn), d(shuffled);
+  const Measures mc = measures(c), md = measures(d);
+  std::size_t D_differ = 0, f_differ = 0;
+  for (std::size_t i = 0; i < n; ++i) {
+    D_differ += std::memcmp(&md.D[i], &mc.D[shuffle[i]], sizeof(double)) != 0;
+    f_differ += std::memcmp(&md.f[i], &mc.f[shuffle[i]], sizeof(double)) != 0;
+  }
+  check(D_differ == 0 && f_differ == 0, "structure measure and signal of the shuffled cloud, bitwise (values differing)",
+        double(D_differ + f_differ));
+  const Eigen::SparseMatrix<double> Lc = CGAL::point_set_laplacian_matrix<CGAL::Sequential_tag>(
+    c.indices, k, CGAL::parameters::point_map(c.point_map()));
+  const Eigen::SparseMatrix<double> Ld = CGAL::point_set_laplacian_matrix<CGAL::Sequential_tag>(
+    d.indices, k, CGAL::parameters::point_map(d.point_map()));
+  std::size_t L_differ = std::size_t(std::abs(Lc.nonZeros() - Ld.nonZeros()));
+  for (Eigen::Index col = 0; col < Ld.outerSize(); ++col)
+    for (Eigen::SparseMatrix<double>::InnerIterator it(Ld, col); it; ++it) {
+      const double x = it.value(), y = Lc.coeff(Eigen::Index(shuffle[std::size_t(it.row())]),
+                                                 Eigen::Index(shuffle[std::size_t(it.col())]));
+      L_differ += std::memcmp(&x, &y, sizeof(double)) != 0;
+    }
+  check(L_differ == 0, "Laplacian matrix of the shuffled cloud: the shuffled matrix, bitwise (entries differing)",
+        double(L_differ));
 }
 
 // Runs `call`, expects Invalid_input, and checks that `sentinel` was not written.
@@ -673,6 +726,7 @@ static void test_concurrent_calls()
 int main()
 {
   test_invariance();
+  test_input_order();
   test_bad_input();
   test_named_parameter_orders();
   test_cancellation();

@@ -5,6 +5,7 @@
 // copy receives its results. Merged scans, quantised coordinates and a parked
 // scanner give clusters of copies larger than k, whose neighbourhoods would
 // otherwise have no extent (no tangent plane, no jet, no Laplacian weights).
+// The distinct points are then put in spatial order, with the same map.
 
 #ifndef CGAL_POINT_SET_EMD_3_INTERNAL_COINCIDENT_POINTS_H
 #define CGAL_POINT_SET_EMD_3_INTERNAL_COINCIDENT_POINTS_H
@@ -15,14 +16,16 @@
 
 #include <algorithm>
 #include <numeric>
+#include <utility>
 #include <vector>
 
 namespace CGAL {
 namespace Point_set_EMD_3 {
 namespace internal {
 
-/// The map between the input points and the distinct points that are processed.
-/// Empty when all points are distinct; then both index spaces are the same.
+/// The map between the input points and the points that are processed: the
+/// distinct ones, in spatial order (`spatial_order()`). Empty when it is the
+/// identity; then both index spaces are the same.
 struct Coincident_points
 {
   std::vector<std::size_t> representative; ///< input index -> distinct index
@@ -80,8 +83,9 @@ struct Coincident_points
   }
 };
 
-/// Keeps one point per group (`root[i]`: the smallest index of the group of point
-/// i) in `cloud`, in input order, and returns the map; empty if no group has two.
+/// Keeps one point per group (`root[i]`: the member of the group of point i that
+/// stands for it) in `cloud`, in the order of `cloud`, and returns the map; empty if
+/// no group has two.
 inline Coincident_points merge_groups(Local_points& cloud, const std::vector<std::size_t>& root)
 {
   const std::size_t n = cloud.size();
@@ -96,15 +100,14 @@ inline Coincident_points merge_groups(Local_points& cloud, const std::vector<std
   map.first.reserve(distinct);
   std::vector<Vec3> local;
   local.reserve(distinct);
-  for (std::size_t i = 0; i < n; ++i) {
+  for (std::size_t i = 0; i < n; ++i)
     if (root[i] == i) {
       map.representative[i] = map.first.size();
       map.first.push_back(i);
       local.push_back(cloud.local[i]);
-    } else {
-      map.representative[i] = map.representative[root[i]]; // root[i] < i
     }
-  }
+  for (std::size_t i = 0; i < n; ++i)
+    map.representative[i] = map.representative[root[i]];
   cloud.local.swap(local);
   return map;
 }
@@ -129,8 +132,10 @@ inline Coincident_points merge_exact_duplicates(Local_points& cloud)
 }
 
 /// Merges the points closer than `tolerance` to one of their neighbours in `nb`
-/// (chains of such pairs form one group).
-inline Coincident_points merge_near_duplicates(Local_points& cloud, const Neighborhood& nb, double tolerance)
+/// (chains of such pairs form one group). A group keeps its point whose first copy
+/// comes first in input order (`map`: input points -> the points of `cloud`).
+inline Coincident_points merge_near_duplicates(Local_points& cloud, const Neighborhood& nb, double tolerance,
+                                               const Coincident_points& map)
 {
   const std::size_t n = cloud.size();
   std::vector<std::size_t> parent(n);
@@ -148,7 +153,8 @@ inline Coincident_points merge_near_duplicates(Local_points& cloud, const Neighb
         break; // sorted by distance
       const std::size_t r = find(i), s = find(nb.neighbors(i)[a]);
       if (r != s) {
-        parent[std::max(r, s)] = std::min(r, s);
+        const bool r_first = map.input(r) < map.input(s);
+        parent[r_first ? s : r] = r_first ? r : s;
         merged = true;
       }
     }
@@ -160,6 +166,29 @@ inline Coincident_points merge_near_duplicates(Local_points& cloud, const Neighb
   return merge_groups(cloud, root);
 }
 
+/// Puts the points of `cloud` in Morton order (internal/locality.h) and returns the
+/// map from their former order. The loops over neighbours then read nearby memory:
+/// at 1M points a 1-IMF denoising takes 58 s instead of 139 s (benchmark/README.md,
+/// "Spatial order of the points").
+inline Coincident_points spatial_order(Local_points& cloud)
+{
+  const Locality_order order(cloud.local);
+  Coincident_points map;
+  if (order.is_identity())
+    return map;
+  const std::size_t n = cloud.size();
+  map.representative.resize(n);
+  map.first.resize(n);
+  std::vector<Vec3> local(n);
+  for (std::size_t u = 0; u < n; ++u) {
+    map.first[u] = order.old_index(u);
+    map.representative[order.old_index(u)] = u;
+    local[u] = cloud.local[order.old_index(u)];
+  }
+  cloud.local.swap(local);
+  return map;
+}
+
 /// The n × n matrix of the input points from `L` over the distinct ones: each copy
 /// gets its point's row, and a column stands for the point's first copy.
 inline Eigen::SparseMatrix<double> expand_coincident(const Coincident_points& map,
@@ -167,15 +196,37 @@ inline Eigen::SparseMatrix<double> expand_coincident(const Coincident_points& ma
 {
   if (!map.any())
     return Eigen::SparseMatrix<double>(L);
+  typedef Eigen::SparseMatrix<double, Eigen::RowMajor> Row_matrix;
   const std::size_t n = map.representative.size();
-  std::vector<Eigen::Triplet<double>> entries;
-  for (std::size_t i = 0; i < n; ++i)
-    for (Eigen::SparseMatrix<double, Eigen::RowMajor>::InnerIterator it(L, Eigen::Index(map.representative[i])); it; ++it)
-      entries.emplace_back(Eigen::Index(i), Eigen::Index(map.first[std::size_t(it.col())]), it.value());
+  Row_matrix Lc = L;
+  Lc.makeCompressed();
+  const int* ptr = Lc.outerIndexPtr();
+  const int* col = Lc.innerIndexPtr();
+  const double* val = Lc.valuePtr();
+  // rows written in place, each sorted by its new column indices
+  std::vector<int> outer(n + 1, 0);
+  for (std::size_t i = 0; i < n; ++i) {
+    const std::size_t r = map.representative[i];
+    outer[i + 1] = outer[i] + (ptr[r + 1] - ptr[r]);
+  }
   const Eigen::Index size = Eigen::Index(n);
-  Eigen::SparseMatrix<double> out(size, size);
-  out.setFromTriplets(entries.begin(), entries.end());
-  return out;
+  Row_matrix out(size, size);
+  out.resizeNonZeros(Eigen::Index(outer[n]));
+  std::copy(outer.begin(), outer.end(), out.outerIndexPtr());
+  std::vector<std::pair<int, double>> row;
+  for (std::size_t i = 0; i < n; ++i) {
+    const std::size_t r = map.representative[i];
+    row.clear();
+    for (int p = ptr[r]; p < ptr[r + 1]; ++p)
+      row.emplace_back(int(map.first[std::size_t(col[p])]), val[p]);
+    std::sort(row.begin(), row.end(),
+              [](const std::pair<int, double>& a, const std::pair<int, double>& b) { return a.first < b.first; });
+    for (std::size_t t = 0; t < row.size(); ++t) {
+      out.innerIndexPtr()[outer[i] + int(t)] = row[t].first;
+      out.valuePtr()[outer[i] + int(t)] = row[t].second;
+    }
+  }
+  return Eigen::SparseMatrix<double>(out);
 }
 
 } // namespace internal

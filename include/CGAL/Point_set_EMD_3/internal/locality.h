@@ -46,7 +46,8 @@ public:
   Locality_order() = default;
 
   /// Sorts the points along a Morton curve of their bounding box (21 bits per axis);
-  /// ties are broken by index, so the order is deterministic.
+  /// ties are broken by index, so the order is deterministic. Points already in
+  /// that order give the identity.
   explicit Locality_order(const std::vector<Eigen::Vector3d>& points)
   {
     const std::size_t n = points.size();
@@ -69,6 +70,10 @@ public:
       keys[i] = {key, i};
     }
     std::sort(keys.begin(), keys.end());
+    bool sorted = true; // points already in this order (build_local_geometry() puts them so)
+    for (std::size_t i = 0; i < n && sorted; ++i)
+      sorted = keys[i].second == i;
+    if (sorted) return;
     m_old.resize(n);
     m_new.resize(n);
     for (std::size_t i = 0; i < n; ++i) {

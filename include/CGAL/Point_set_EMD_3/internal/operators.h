@@ -37,8 +37,8 @@ inline void check_distinct_points(const Local_points& distinct, const Coincident
   }
 }
 
-/// Validates `cloud` (throws `Invalid_input`), merges its coincident points and
-/// computes the local geometry of the distinct ones. If `wide` is given, it
+/// Validates `cloud` (throws `Invalid_input`), merges its coincident points, puts
+/// the distinct ones in spatial order and computes their local geometry. If `wide` is given, it
 /// receives the min(`wide_k`, n - 1) nearest neighbours of the distinct points,
 /// and the k nearest are taken from them: one search instead of two (measurements:
 /// benchmark/README.md, "Gaussian weights and the neighbour search").
@@ -51,6 +51,7 @@ bool build_local_geometry(Local_points cloud, unsigned int k, Local_geometry& g,
   check_point_set(cloud, k);
   g.coincident = merge_exact_duplicates(cloud);
   check_distinct_points(cloud, g.coincident, k);
+  g.coincident.then(spatial_order(cloud));
   g.cloud = std::move(cloud);
   progress.enter_stage(from, from + 0.7 * (to - from));
   const auto neighborhoods = [&]() {
@@ -66,7 +67,7 @@ bool build_local_geometry(Local_points cloud, unsigned int k, Local_geometry& g,
     return false;
   g.spacing = mean_spacing(g.neighborhood);
   // Points closer than 1e-9 h are merged too, and the neighbourhoods found again.
-  const Coincident_points near = merge_near_duplicates(g.cloud, g.neighborhood, 1e-9 * g.spacing);
+  const Coincident_points near = merge_near_duplicates(g.cloud, g.neighborhood, 1e-9 * g.spacing, g.coincident);
   if (near.any()) {
     g.coincident.then(near);
     check_distinct_points(g.cloud, g.coincident, k);
