@@ -4,7 +4,8 @@
 // same noisy cloud (the fillet-and-chamfer part of the denoising benchmark, σ = 0.5 h):
 // the difference (RMS and largest, in units of h; overall and for the points within
 // 2 h of a cell border) for several halo widths, the distance of both to the exact
-// surface, time and peak memory. Each run is in its own child process (fork), so that
+// surface, time and peak memory. Last row: the untiled run on the cloud moved by a
+// fraction of h and back, against the untiled run: the floor set by rounding alone. Each run is in its own child process (fork), so that
 // the peak memory (VmHWM) is the run's.
 //
 //   tiles [--points N] [--tile-size T] [--halos 4,8,16,32] [--noise-level-in-h S]
@@ -35,6 +36,7 @@
 
 typedef CGAL::Simple_cartesian<double> K;
 typedef K::Point_3 Point;
+typedef K::Vector_3 Vector;
 namespace EMD = CGAL::Point_set_EMD_3;
 namespace cad = EMD_test::cad;
 typedef CGAL::Parallel_if_available_tag Tag;
@@ -203,8 +205,28 @@ int main(int argc, char** argv)
   }
   std::printf("%8s | %9s %9s | %9s %9s | %9s %9s | %7s %9s\n", "halo / h", "RMS diff", "max diff", "border RMS",
               "border max", "to surf.", "edges", "seconds", "peak MiB");
+  const auto compare = [&](const std::string& label, const std::string& path, std::pair<double, double> run) {
+    const std::vector<Point> other = read_points_file(path, n);
+    double s = 0, mx = 0, sb = 0, mb = 0;
+    std::size_t nb = 0;
+    for (std::size_t i = 0; i < n; ++i) {
+      const double d2 = CGAL::squared_distance(whole[i], other[i]);
+      s += d2;
+      mx = std::max(mx, d2);
+      if (near_border[i]) {
+        sb += d2;
+        mb = std::max(mb, d2);
+        ++nb;
+      }
+    }
+    const auto et = rms_to_surface(other);
+    std::printf("%8s | %9.4f %9.4f | %9.4f %9.4f | %9.4f %9.4f | %7.1f %9.0f\n", label.c_str(),
+                std::sqrt(s / double(n)) / h, std::sqrt(mx) / h, std::sqrt(sb / double(std::max<std::size_t>(nb, 1))) / h,
+                std::sqrt(mb) / h, et.first, et.second, run.first, run.second);
+    std::fflush(stdout);
+  };
+  const std::string path = "/tmp/emd_tiles_tiled.bin";
   for (double halo : halos) {
-    const std::string path = "/tmp/emd_tiles_tiled.bin";
     const auto rt = in_child(path, [&] {
       std::vector<Point> p = noisy;
       auto np = EMD::parameters::tile_size(tile, EMD::parameters::halo_width(halo * h));
@@ -214,24 +236,25 @@ int main(int argc, char** argv)
         CGAL::emd_smooth_point_set_in_tiles<Tag>(p, k, np);
       return p;
     });
-    const std::vector<Point> tiled = read_points_file(path, n);
-    double s = 0, mx = 0, sb = 0, mb = 0;
-    std::size_t nb = 0;
-    for (std::size_t i = 0; i < n; ++i) {
-      const double d2 = CGAL::squared_distance(whole[i], tiled[i]);
-      s += d2;
-      mx = std::max(mx, d2);
-      if (near_border[i]) {
-        sb += d2;
-        mb = std::max(mb, d2);
-        ++nb;
-      }
-    }
-    const auto et = rms_to_surface(tiled);
-    std::printf("%8.0f | %9.4f %9.4f | %9.4f %9.4f | %9.4f %9.4f | %7.1f %9.0f\n", halo, std::sqrt(s / double(n)) / h,
-                std::sqrt(mx) / h, std::sqrt(sb / double(std::max<std::size_t>(nb, 1))) / h, std::sqrt(mb) / h,
-                et.first, et.second, rt.first, rt.second);
-    std::fflush(stdout);
+    char label[32];
+    std::snprintf(label, sizeof(label), "%.0f", halo);
+    compare(label, path, rt);
   }
+  // The floor: the untiled run's own sensitivity to rounding. The same cloud moved by a
+  // fraction of h and back changes only the last bits of the coordinates (the local
+  // origin moves with it); the discrete choices at the edges (the snapping) amplify that.
+  const auto rm = in_child(path, [&] {
+    std::vector<Point> p = noisy;
+    const Vector t(0.37 * h, 0.21 * h, 0.13 * h);
+    for (Point& q : p) q = q + t;
+    if (noise_in_h > 0)
+      CGAL::emd_smooth_point_set<Tag>(p, k, EMD::parameters::noise_level(noise_in_h * h));
+    else
+      CGAL::emd_smooth_point_set<Tag>(p, k);
+    for (Point& q : p) q = q - t;
+    return p;
+  });
+  compare("moved", path, rm);
+  std::printf("(moved: untiled, on the cloud moved by (0.37, 0.21, 0.13) h and back: the floor of the differences)\n");
   return 0;
 }

@@ -66,7 +66,9 @@ static void test_invariance()
 
 // The points are processed in a spatial order of their own (internal/coincident_points.h,
 // spatial_order()), so the order of the input cannot change the results: a shuffled
-// cloud gives bitwise the shuffled results.
+// cloud gives bitwise the shuffled results. (Except where points share a Morton cell,
+// closer than 2^-21 of the extent, and keep their input order; and near duplicates keep
+// their first copy. This cloud has neither.)
 static void test_input_order()
 {
   std::cout << "Input order" << std::endl;

@@ -44,12 +44,13 @@ namespace CGAL {
    `CGAL::emd_smooth_point_set()` does.
 
    The result is as close to the true surface as the untiled one, but not equal to it:
-   each tile estimates the data-derived scalars (the spacing, the noise level, the scale
-   of μ and τ) from its own points, and decides for itself whether the noise is heavy
-   enough for a fourth pass (`number_of_passes`), so tiles of a cloud near that threshold
-   may run 3 and 4 passes side by side. With the default tiles the difference is about
-   0.015 h RMS at 1M points at σ = 0.5 h, everywhere alike (benchmark/README.md, "Tiles (`tiles`, issue 22)"); a
-   halo over the whole cloud gives bitwise the untiled result.
+   each tile takes the statistics of a pass (the spacing, the noise level, the scale of μ
+   and τ, the medians behind the shock filter's floor and the normals' filter) over its
+   own points and halo, and decides for itself whether the noise is heavy enough for a
+   fourth pass (`number_of_passes`), so tiles of a cloud near that threshold may run 3 and
+   4 passes side by side. With tiles of 250,000 points the difference is about 0.016 h RMS
+   at 1M points at σ = 0.5 h, everywhere alike (benchmark/README.md, "Tiles (`tiles`,
+   issue 22)"); a halo over the whole cloud gives bitwise the untiled result.
 
    \tparam ConcurrencyTag `CGAL::Sequential_tag` or `CGAL::Parallel_tag`.
    \tparam PointRange a model of `Range`; the value type of its iterator is the key type

@@ -198,11 +198,15 @@ inline Eigen::SparseMatrix<double> expand_coincident(const Coincident_points& ma
     return Eigen::SparseMatrix<double>(L);
   typedef Eigen::SparseMatrix<double, Eigen::RowMajor> Row_matrix;
   const std::size_t n = map.representative.size();
-  Row_matrix Lc = L;
-  Lc.makeCompressed();
-  const int* ptr = Lc.outerIndexPtr();
-  const int* col = Lc.innerIndexPtr();
-  const double* val = Lc.valuePtr();
+  Row_matrix Lc; // a compressed copy only if L is not compressed
+  if (!L.isCompressed()) {
+    Lc = L;
+    Lc.makeCompressed();
+  }
+  const Row_matrix& Lr = L.isCompressed() ? L : Lc;
+  const int* ptr = Lr.outerIndexPtr();
+  const int* col = Lr.innerIndexPtr();
+  const double* val = Lr.valuePtr();
   // rows written in place, each sorted by its new column indices
   std::vector<int> outer(n + 1, 0);
   for (std::size_t i = 0; i < n; ++i) {
