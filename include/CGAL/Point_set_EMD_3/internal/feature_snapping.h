@@ -34,12 +34,6 @@ inline double snapping_cos()
   return std::cos(snapping_angle_degrees * CGAL_PI / 180.0);
 }
 
-/// The rows of the neighbourhoods the snapping can use: those of the points with at
-/// least `snapping_min_group` neighbours on other faces (normals more than the
-/// snapping angle away, and not nearly opposite). Every other point keeps its
-/// position in `snap_to_neighbor_faces()`, so only these rows are kept; away from
-/// edges that is most points, and the lists are the largest arrays alive in the
-/// envelope solves.
 /// A neighbour with normal product `d` (with cos(snapping angle) `c`) on another
 /// face: neither on the point's own face nor on the far side of a thin sheet.
 inline bool on_other_face(double d, double c)
@@ -47,6 +41,12 @@ inline bool on_other_face(double d, double c)
   return !(d > c) && !(d < -0.5);
 }
 
+/// The rows of the neighbourhoods the snapping can use: those of the points with at
+/// least `snapping_min_group` neighbours on other faces (normals more than the
+/// snapping angle away, and not nearly opposite). Every other point keeps its
+/// position in `snap_to_neighbor_faces()`, so only these rows are kept; away from
+/// edges that is most points, and the lists are the largest arrays alive in the
+/// envelope solves.
 struct Snapping_neighborhood
 {
   std::vector<Neighbor_index> point; ///< the point of each kept row
