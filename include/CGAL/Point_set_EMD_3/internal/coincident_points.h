@@ -10,6 +10,7 @@
 #ifndef CGAL_POINT_SET_EMD_3_INTERNAL_COINCIDENT_POINTS_H
 #define CGAL_POINT_SET_EMD_3_INTERNAL_COINCIDENT_POINTS_H
 
+#include <CGAL/Point_set_EMD_3/internal/locality.h>
 #include <CGAL/Point_set_EMD_3/internal/point_cloud.h>
 
 #include <Eigen/Sparse>
@@ -196,40 +197,11 @@ inline Eigen::SparseMatrix<double> expand_coincident(const Coincident_points& ma
 {
   if (!map.any())
     return Eigen::SparseMatrix<double>(L);
-  typedef Eigen::SparseMatrix<double, Eigen::RowMajor> Row_matrix;
-  const std::size_t n = map.representative.size();
-  Row_matrix Lc; // a compressed copy only if L is not compressed
-  if (!L.isCompressed()) {
-    Lc = L;
-    Lc.makeCompressed();
-  }
-  const Row_matrix& Lr = L.isCompressed() ? L : Lc;
-  const int* ptr = Lr.outerIndexPtr();
-  const int* col = Lr.innerIndexPtr();
-  const double* val = Lr.valuePtr();
-  // rows written in place, each sorted by its new column indices
-  std::vector<int> outer(n + 1, 0);
-  for (std::size_t i = 0; i < n; ++i) {
-    const std::size_t r = map.representative[i];
-    outer[i + 1] = outer[i] + (ptr[r + 1] - ptr[r]);
-  }
-  const Eigen::Index size = Eigen::Index(n);
-  Row_matrix out(size, size);
-  out.resizeNonZeros(Eigen::Index(outer[n]));
-  std::copy(outer.begin(), outer.end(), out.outerIndexPtr());
-  std::vector<std::pair<int, double>> row;
-  for (std::size_t i = 0; i < n; ++i) {
-    const std::size_t r = map.representative[i];
-    row.clear();
-    for (int p = ptr[r]; p < ptr[r + 1]; ++p)
-      row.emplace_back(int(map.first[std::size_t(col[p])]), val[p]);
-    std::sort(row.begin(), row.end(),
-              [](const std::pair<int, double>& a, const std::pair<int, double>& b) { return a.first < b.first; });
-    for (std::size_t t = 0; t < row.size(); ++t) {
-      out.innerIndexPtr()[outer[i] + int(t)] = row[t].first;
-      out.valuePtr()[outer[i] + int(t)] = row[t].second;
-    }
-  }
+  const Eigen::Index n = Eigen::Index(map.representative.size());
+  Eigen::SparseMatrix<double, Eigen::RowMajor> out;
+  gather_outer_vectors(
+      L, out, n, n, [&map](Eigen::Index i) { return map.representative[std::size_t(i)]; },
+      [&map](std::size_t c) { return map.first[c]; });
   return Eigen::SparseMatrix<double>(out);
 }
 

@@ -38,6 +38,70 @@ namespace internal {
 /// n (k + 1) below 2^31).
 typedef std::uint32_t Neighbor_index;
 
+/// B's outer vector o (column of a column-major B, row of a row-major one) is A's
+/// outer vector `source(o)`, with its inner indices renumbered by `inner(i)` and
+/// sorted: the core of a symmetric permutation, and of the expansion of a matrix over
+/// distinct points to all their copies. B gets `outer_count` outer vectors and
+/// `inner_size` inner ones; A may be uncompressed. Each outer vector is written by
+/// one task into its own slots, so the result does not depend on `parallel`.
+template <class Sparse, class Source_of, class Inner_of>
+void gather_outer_vectors(const Sparse& A, Sparse& B, Eigen::Index outer_count, Eigen::Index inner_size,
+                          Source_of source, Inner_of inner, bool parallel = false)
+{
+  Sparse Ac; // a compressed copy only if A is not compressed
+  const Sparse* a = &A;
+  if (!A.isCompressed()) {
+    Ac = A;
+    Ac.makeCompressed();
+    a = &Ac;
+  }
+  const int* ptr = a->outerIndexPtr();
+  const int* idx = a->innerIndexPtr();
+  const double* val = a->valuePtr();
+  Eigen::Index nnz = 0;
+  for (Eigen::Index o = 0; o < outer_count; ++o) {
+    const std::size_t s = source(o);
+    nnz += ptr[s + 1] - ptr[s];
+  }
+  if (Sparse::IsRowMajor)
+    allocate_compressed(B, outer_count, inner_size, nnz);
+  else
+    allocate_compressed(B, inner_size, outer_count, nnz);
+  int* bptr = B.outerIndexPtr();
+  int* bidx = B.innerIndexPtr();
+  double* bval = B.valuePtr();
+  bptr[0] = 0;
+  for (Eigen::Index o = 0; o < outer_count; ++o) {
+    const std::size_t s = source(o);
+    bptr[o + 1] = bptr[o] + (ptr[s + 1] - ptr[s]);
+  }
+  auto vectors = [&](Eigen::Index b, Eigen::Index e) {
+    std::vector<std::pair<int, double>> entries;
+    for (Eigen::Index o = b; o < e; ++o) {
+      const std::size_t s = source(o);
+      entries.clear();
+      for (int p = ptr[s]; p < ptr[s + 1]; ++p)
+        entries.emplace_back(int(inner(std::size_t(idx[p]))), val[p]);
+      std::sort(entries.begin(), entries.end(),
+                [](const std::pair<int, double>& x, const std::pair<int, double>& y) { return x.first < y.first; });
+      for (std::size_t t = 0; t < entries.size(); ++t) {
+        bidx[bptr[o] + int(t)] = entries[t].first;
+        bval[bptr[o] + int(t)] = entries[t].second;
+      }
+    }
+  };
+#ifdef CGAL_LINKED_WITH_TBB
+  if (parallel && outer_count >= 8192) {
+    tbb::parallel_for(tbb::blocked_range<Eigen::Index>(0, outer_count, 4096),
+                      [&](const tbb::blocked_range<Eigen::Index>& r) { vectors(r.begin(), r.end()); });
+    return;
+  }
+#else
+  (void)parallel;
+#endif
+  vectors(0, outer_count);
+}
+
 /// A permutation of n points: `old_index(i)` is the caller's index of internal
 /// point i.  The default-constructed order is the identity (nothing is copied).
 class Locality_order
@@ -98,53 +162,10 @@ public:
       B = A;
       return B;
     }
-    SpMat Ac;
-    const SpMat* a = &A;
-    if (!A.isCompressed()) {
-      Ac = A;
-      Ac.makeCompressed();
-      a = &Ac;
-    }
-    const SpMat& Ar = *a;
-    const Eigen::Index n = Ar.cols();
-    const int* ptr = Ar.outerIndexPtr();
-    const int* idx = Ar.innerIndexPtr();
-    const double* val = Ar.valuePtr();
-    allocate_compressed(B, n, n, Ar.nonZeros());
-    int* bptr = B.outerIndexPtr();
-    int* bidx = B.innerIndexPtr();
-    double* bval = B.valuePtr();
-    bptr[0] = 0;
-    for (Eigen::Index j = 0; j < n; ++j) {
-      const std::size_t o = m_old[std::size_t(j)];
-      bptr[j + 1] = bptr[j] + (ptr[o + 1] - ptr[o]);
-    }
-    // every column is written by one task into its own slots: deterministic
-    auto columns = [&](Eigen::Index b, Eigen::Index e) {
-      std::vector<std::pair<int, double>> column;
-      for (Eigen::Index j = b; j < e; ++j) {
-        const std::size_t o = m_old[std::size_t(j)];
-        column.clear();
-        for (int p = ptr[o]; p < ptr[o + 1]; ++p)
-          column.emplace_back(int(m_new[std::size_t(idx[p])]), val[p]);
-        std::sort(column.begin(), column.end(),
-                  [](const std::pair<int, double>& x, const std::pair<int, double>& y) { return x.first < y.first; });
-        for (std::size_t t = 0; t < column.size(); ++t) {
-          bidx[bptr[j] + int(t)] = column[t].first;
-          bval[bptr[j] + int(t)] = column[t].second;
-        }
-      }
-    };
-#ifdef CGAL_LINKED_WITH_TBB
-    if (parallel && n >= 8192) {
-      tbb::parallel_for(tbb::blocked_range<Eigen::Index>(0, n, 4096),
-                        [&](const tbb::blocked_range<Eigen::Index>& r) { columns(r.begin(), r.end()); });
-      return B;
-    }
-#else
-    (void)parallel;
-#endif
-    columns(0, n);
+    const Eigen::Index n = A.cols();
+    gather_outer_vectors(
+        A, B, n, n, [this](Eigen::Index j) { return m_old[std::size_t(j)]; },
+        [this](std::size_t i) { return m_new[i]; }, parallel);
     return B;
   }
 
