@@ -64,6 +64,44 @@ static void test_invariance()
   check(rel < 1e-6, "normalised signal unchanged (max diff / max |f|)", rel);
 }
 
+// Points sampled without noise: every noise estimate reads zero (or rounding), and the
+// feature-aware operator's scales then come from a floor relative to the spacing
+// (internal::noise_floor()). Without it the denoising moved such points off the surface
+// (RMS 0.1 h on this cube) by amounts that changed with the scale of the cloud.
+static void test_noise_free()
+{
+  std::cout << "Points without noise" << std::endl;
+  Random rng(3);
+  std::vector<Point_with_normal> pwn;
+  for (int i = 0; i < 6000; ++i) { // uniform on the faces of the unit cube
+    double c[3] = {rng.uniform() - 0.5, rng.uniform() - 0.5, rng.uniform() - 0.5};
+    const int face = i % 6;
+    c[face / 2] = face % 2 ? 0.5 : -0.5;
+    double n[3] = {0, 0, 0};
+    n[face / 2] = face % 2 ? 1 : -1;
+    pwn.emplace_back(Point(c[0], c[1], c[2]), Vector(n[0], n[1], n[2]));
+  }
+  const double h = 0.5 * std::sqrt(6.0 / double(pwn.size())); // expected mean spacing
+  const double s = 1000.0;
+  Indexed_cloud a(pwn), b(pwn);
+  for (Point& p : b.points)
+    p = Point(s * p.x() + 5e6, s * p.y() - 3e6, s * p.z());
+  CGAL::emd_smooth_point_set<CGAL::Parallel_if_available_tag>(a.indices, k, CGAL::parameters::point_map(a.point_map()));
+  CGAL::emd_smooth_point_set<CGAL::Parallel_if_available_tag>(b.indices, k, CGAL::parameters::point_map(b.point_map()));
+  double sum = 0, moved = 0;
+  for (std::size_t i = 0; i < pwn.size(); ++i) {
+    const double d = distance_to_cube(a.points[i], 1.0);
+    sum += d * d;
+    const Point& q = b.points[i];
+    const Point back((q.x() - 5e6) / s, (q.y() + 3e6) / s, q.z() / s);
+    moved = std::max(moved, std::sqrt(CGAL::squared_distance(back, a.points[i])));
+  }
+  const double rms = std::sqrt(sum / double(pwn.size()));
+  check(rms <= 0.01 * h, "emd_smooth_point_set keeps exact points on the cube (RMS distance / h)", rms / h);
+  check(moved <= 0.01 * h, "the same cloud scaled by 1000 and moved: the same output (max difference / h)",
+        moved / h);
+}
+
 // The points are processed in a spatial order of their own (internal/coincident_points.h,
 // spatial_order()), so the order of the input cannot change the results: a shuffled
 // cloud gives bitwise the shuffled results. (Except where points share a Morton cell,
@@ -728,6 +766,7 @@ static void test_concurrent_calls()
 int main()
 {
   test_invariance();
+  test_noise_free();
   test_input_order();
   test_bad_input();
   test_named_parameter_orders();

@@ -93,6 +93,20 @@ double plane_fit_noise(const Local_points& cloud, const Neighborhood& nb)
   return std::sqrt(r[r.size() / 2] * (double(m) + 1.0) / (nu * median_ratio));
 }
 
+/// The least noise level the feature-aware operator works with: 0.003 h, h the mean
+/// spacing. On points sampled without noise the estimates read zero or rounding, and
+/// the scales taken from them (the offsets of the normals' filter and votes, the sheet
+/// test's gap, the offset gate) followed rounding, not the points: an exact cube came
+/// out 0.13 h off its faces, by amounts that changed with the cloud's scale. On the
+/// benchmark's noisy clouds it binds only where the residual noise of a third pass is
+/// that small (σ = 0.25 h, k = 30); floors of 0.02-0.05 h improved σ ≤ 0.5 h but
+/// blurred a 150° edge (measurements: benchmark/README.md, "Points without noise: a
+/// floor under the noise estimates (ninth session)").
+inline double noise_floor(double spacing)
+{
+  return 0.003 * spacing;
+}
+
 /// Shifted neighbourhoods: point i takes the normal of the plane of N(j) ∪ {j},
 /// over j ∈ {i} ∪ N(i), that minimises the plane's residual plus the squared
 /// distance of p_i to it. A neighbourhood that straddles an edge fits badly, so a
@@ -287,7 +301,7 @@ std::vector<Vec3> feature_aware_normals(const Local_points& cloud, const Neighbo
                                         double filter_angle = 0, double* used_angle = nullptr)
 {
   const double angle = 30.0 * CGAL_PI / 180.0;
-  const double s = noise > 0 ? noise : 1.0; // a noise-free cloud: any positive scale
+  const double s = noise > 0 ? noise : 1.0; // the caller floors the noise (noise_floor())
   std::vector<Vec3> normals = shifted_neighborhood_normals<ConcurrencyTag>(cloud, nb, oriented);
   const double degrees = filter_angle > 0 ? filter_angle : default_normal_filter_angle(normal_scatter(nb, normals));
   if (used_angle)

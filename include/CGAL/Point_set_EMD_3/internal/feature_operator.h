@@ -13,6 +13,7 @@
 #include <CGAL/Point_set_EMD_3/internal/local_geometry.h>
 #include <CGAL/Point_set_EMD_3/internal/sheet_orientation.h>
 
+#include <algorithm>
 #include <vector>
 
 namespace CGAL {
@@ -43,7 +44,8 @@ bool feature_operator_inputs(const Local_geometry& geometry, Neighborhood& featu
   // their orientation, which a scanner knows, is what a spanning tree gets
   // wrong on thin sheets (benchmark/README.md, "Oriented normals and thin sheets
   // (3256c4e)").
-  const double noise = plane_fit_noise<ConcurrencyTag>(geometry.cloud, geometry.neighborhood);
+  const double floor = noise_floor(geometry.spacing);
+  const double noise = (std::max)(plane_fit_noise<ConcurrencyTag>(geometry.cloud, geometry.neighborhood), floor);
   std::vector<double>().swap(feature_nb.squared_distance); // only the indices are used
   if (!user_normals || !s.use_given_normals)
     normals = feature_aware_normals<ConcurrencyTag>(geometry.cloud, feature_nb, normals, noise,
@@ -54,7 +56,7 @@ bool feature_operator_inputs(const Local_geometry& geometry, Neighborhood& featu
   // found (internal/sheet_orientation.h) or taken from an earlier pass.
   if (!user_normals)
     out.sheet_sides = sheet_sides_of_pass<ConcurrencyTag>(geometry.cloud, feature_nb, geometry.coincident, normals,
-                                                          earlier_sides, input_size, noise);
+                                                          earlier_sides, input_size, noise, floor);
   if (!progress.report(0.8))
     return false;
   // The offset gate that keeps the far side of a thin sheet out of the rows,
@@ -63,8 +65,9 @@ bool feature_operator_inputs(const Local_geometry& geometry, Neighborhood& featu
   // were (measurements: benchmark/README.md, "Choices the paper leaves open" and
   // "What was built, and what was tried"). σ is the noise about the sheet
   // (sheet_noise()) unless the user gives `noise_level`.
-  out.gate_sigma = s.noise_level > 0 ? s.noise_level
-                                     : sheet_noise<ConcurrencyTag>(geometry.cloud, feature_nb, normals, noise);
+  out.gate_sigma = s.noise_level > 0
+                       ? s.noise_level
+                       : (std::max)(sheet_noise<ConcurrencyTag>(geometry.cloud, feature_nb, normals, noise), floor);
   return progress.report(0.9); // compute() reports the stage's end
 }
 
