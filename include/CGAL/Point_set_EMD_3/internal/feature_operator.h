@@ -44,8 +44,8 @@ bool feature_operator_inputs(const Local_geometry& geometry, Neighborhood& featu
   // their orientation, which a scanner knows, is what a spanning tree gets
   // wrong on thin sheets (benchmark/README.md, "Oriented normals and thin sheets
   // (3256c4e)").
-  const double floor = noise_floor(geometry.spacing);
-  const double noise = (std::max)(plane_fit_noise<ConcurrencyTag>(geometry.cloud, geometry.neighborhood), floor);
+  const double least_noise = noise_floor(geometry.spacing);
+  const double noise = (std::max)(plane_fit_noise<ConcurrencyTag>(geometry.cloud, geometry.neighborhood), least_noise);
   std::vector<double>().swap(feature_nb.squared_distance); // only the indices are used
   if (!user_normals || !s.use_given_normals)
     normals = feature_aware_normals<ConcurrencyTag>(geometry.cloud, feature_nb, normals, noise,
@@ -56,7 +56,7 @@ bool feature_operator_inputs(const Local_geometry& geometry, Neighborhood& featu
   // found (internal/sheet_orientation.h) or taken from an earlier pass.
   if (!user_normals)
     out.sheet_sides = sheet_sides_of_pass<ConcurrencyTag>(geometry.cloud, feature_nb, geometry.coincident, normals,
-                                                          earlier_sides, input_size, noise, floor);
+                                                          earlier_sides, input_size, noise, least_noise);
   if (!progress.report(0.8))
     return false;
   // The offset gate that keeps the far side of a thin sheet out of the rows,
@@ -67,7 +67,7 @@ bool feature_operator_inputs(const Local_geometry& geometry, Neighborhood& featu
   // (sheet_noise()) unless the user gives `noise_level`.
   out.gate_sigma = s.noise_level > 0
                        ? s.noise_level
-                       : (std::max)(sheet_noise<ConcurrencyTag>(geometry.cloud, feature_nb, normals, noise), floor);
+                       : (std::max)(sheet_noise<ConcurrencyTag>(geometry.cloud, feature_nb, normals, noise), least_noise);
   return progress.report(0.9); // compute() reports the stage's end
 }
 

@@ -285,12 +285,12 @@ inline std::size_t orient_like_sheet_sides(std::vector<Vec3>& normals, const std
 /// The sheet sides of a decomposition without the user's normals, and `normals` oriented
 /// along them. `earlier` is an earlier decomposition's `sheet_sides()` over the
 /// `input_size` input points (empty: it found none), or null to detect them here;
-/// `plane_noise` is `plane_fit_noise()`, and `floor` the least noise level
+/// `plane_noise` is `plane_fit_noise()`, and `least_noise` the least noise level
 /// (`noise_floor()`).
 template <typename ConcurrencyTag>
 std::vector<Vec3> sheet_sides_of_pass(const Local_points& cloud, const Neighborhood& nb, const Coincident_points& coincident,
                                       std::vector<Vec3>& normals, const std::vector<Vec3>* earlier,
-                                      std::size_t input_size, double plane_noise, double floor)
+                                      std::size_t input_size, double plane_noise, double least_noise)
 {
   std::vector<Vec3> sides;
   if (earlier) {
@@ -303,7 +303,7 @@ std::vector<Vec3> sheet_sides_of_pass(const Local_points& cloud, const Neighborh
     // σ̂ for the gap: the one-sided noise, which the other layer does not widen as
     // it widens sheet_noise() (measurements: benchmark/README.md, "Thin sheets
     // without normals (bb138a3)").
-    const double sigma = (std::max)(one_sided_noise<ConcurrencyTag>(cloud, nb, normals, 1.5 * plane_noise), floor);
+    const double sigma = (std::max)(one_sided_noise<ConcurrencyTag>(cloud, nb, normals, 1.5 * plane_noise), least_noise);
     sides = detect_sheet_sides<ConcurrencyTag>(cloud, nb, normals, 1.2 * sigma);
   }
   orient_like_sheet_sides(normals, sides);
