@@ -433,11 +433,16 @@ static cad::Shape make_shape(const std::string& name, std::size_t n)
   if (name == "fillet") return cad::fillet_chamfer_part();
   if (name == "plate") return cad::thin_plate_for(n, 3.0);
   if (name == "sphere") return cad::sphere();
+  if (name == "wedge") return cad::wedge();
+  if (name == "hexagon") return cad::hexagonal_prism();
+  if (name == "step") return cad::step_block_for(n, 3.0);
   throw std::runtime_error("unknown shape " + name);
 }
 
-static const std::vector<std::string> all_shapes = {"cube", "octahedron", "prism", "lblock",
-                                                    "boss", "fillet", "plate", "sphere"};
+// The last three were added in the tenth session, after the method's tuning, as shapes
+// it had never been run on.
+static const std::vector<std::string> all_shapes = {"cube", "octahedron", "prism", "lblock", "boss", "fillet",
+                                                    "plate", "sphere", "wedge", "hexagon", "step"};
 
 static void sample_noisy(const cad::Shape& shape, std::size_t n, double sigma, std::uint64_t seed,
                          std::vector<Point>& clean, std::vector<Point>& noisy, std::vector<V3>* normals = nullptr)

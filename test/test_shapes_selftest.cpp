@@ -1,9 +1,10 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
 //
-// Self-test of the synthetic shapes of EMD_test_shapes.h: samples lie on their
-// surface, normals are unit and outward, the distance functions are right at
-// hand-computed points, and the noise has the requested standard deviation.
+// Self-test of the synthetic shapes of EMD_test_shapes.h and EMD_test_cad_shapes.h:
+// samples lie on their surface, normals are unit and outward, the distance functions
+// are right at hand-computed points, and the noise has the requested standard deviation.
 
+#include "EMD_test_cad_shapes.h"
 #include "EMD_test_shapes.h"
 
 #include <cmath>
@@ -359,6 +360,55 @@ void test_noise()
   check_near(rms({3.0, 4.0}), std::sqrt(12.5), 1e-15, "rms({3,4})");
 }
 
+
+// The CAD shapes of the denoising benchmark: samples on the surface, normals outward
+// (a step inwards is inside the solid, a step outwards is not, away from the edges),
+// and the edges' turning angles and convexity where they are known by construction.
+void test_cad_shapes()
+{
+  namespace cad = EMD_test::cad;
+  const std::size_t n = 5000;
+  const std::vector<cad::Shape> shapes = {cad::cube(), cad::octahedron(), cad::prism(), cad::l_block(),
+                                          cad::box_with_boss(), cad::fillet_chamfer_part(),
+                                          cad::thin_plate_for(n, 3.0), cad::sphere(), cad::wedge(),
+                                          cad::hexagonal_prism(), cad::step_block_for(n, 3.0)};
+  for (const cad::Shape& shape : shapes) {
+    std::vector<cad::V3> p, nrm;
+    shape.sample(n, 11, p, nrm);
+    const double h = shape.spacing(n), eps = 0.25 * h;
+    double max_distance = 0, max_unit_error = 0, max_step_error = 0;
+    std::size_t wrong_side = 0;
+    for (std::size_t i = 0; i < n; ++i) {
+      max_distance = std::max(max_distance, shape.distance(p[i]));
+      max_unit_error = std::max(max_unit_error, std::abs(nrm[i].norm() - 1.0));
+      if (!shape.features.empty() && shape.feature_distance(p[i]) < 4 * eps)
+        continue; // a step along the normal can leave through the other face
+      if (!shape.inside(p[i] - eps * nrm[i]) || shape.inside(p[i] + eps * nrm[i]))
+        ++wrong_side;
+      max_step_error = std::max(max_step_error, std::abs(shape.distance(p[i] + eps * nrm[i]) - eps));
+    }
+    check_near(max_distance, 0.0, 1e-12, shape.name + ": max distance of the samples to the surface");
+    check_near(max_unit_error, 0.0, 1e-12, shape.name + ": max | |n| - 1 |");
+    check_near(max_step_error / eps, 0.0, 1e-9, shape.name + ": distance of a step of 0.25 h outwards, relative error");
+    check(wrong_side == 0, shape.name + ": normals point outwards (" + std::to_string(wrong_side) + " do not)");
+  }
+  auto turns = [](const cad::Shape& s, bool vertical) {
+    std::multiset<long> t; // the turning angles of the vertical (or horizontal) edges, in degrees, rounded
+    for (const auto& f : s.features)
+      if (!f.arc && (std::abs((f.b - f.a).normalized().z()) > 0.5) == vertical)
+        t.insert(std::lround(f.turn) * (f.convex ? 1 : -1));
+    return t;
+  };
+  check((turns(cad::wedge(), true) == std::multiset<long>{105, 105, 150}), "wedge: edges turning by 150, 105, 105 degrees");
+  check((turns(cad::hexagonal_prism(), true) == std::multiset<long>{60, 60, 60, 60, 60, 60}),
+        "hexagonal prism: six edges turning by 60 degrees");
+  check((turns(cad::step_block(0.05), true) == std::multiset<long>{-90, 90, 90, 90, 90, 90}),
+        "step block: one concave and five convex vertical edges");
+  const cad::Shape step = cad::step_block_for(n, 3.0);
+  check_near(step.distance(cad::V3(-0.25, 1.0, 0.0)), 0.6 - 3.0 * step.spacing(n), 1e-12,
+             "step block: distance above the high side = 1 - 0.4 - 3 h");
+}
+
 } // namespace
 
 int main()
@@ -371,6 +421,7 @@ int main()
   test_torus();
   test_bump();
   test_noise();
+  test_cad_shapes();
   if (failures != 0) {
     std::printf("%d check(s) FAILED\n", failures);
     return 1;

@@ -729,6 +729,48 @@ inline Shape thin_plate_for(std::size_t n, double h_multiple)
   return thin_plate(t);
 }
 
+/// A wedge: the isosceles triangle with a 30° apex (base corners of 75°) extruded
+/// over 0.6. Its apex edge is acute: the normals of its faces turn by 150°, and by
+/// 105° at the base edges.
+inline Shape wedge()
+{
+  const double half = pi / 12; // half the apex angle
+  const double L = 1.0;        // length of the two long sides
+  const V2 A(0, 0), B(L * std::cos(half), -L * std::sin(half)), C(L * std::cos(half), L * std::sin(half));
+  const V2 centre = (A + B + C) / 3.0;
+  return extrusion("wedge 30", polygon({A - centre, B - centre, C - centre}), -0.3, 0.3);
+}
+
+/// A regular hexagonal prism (circumradius 0.5, height 0.5): vertical edges where
+/// the normals turn by 60°.
+inline Shape hexagonal_prism()
+{
+  std::vector<V2> v;
+  for (int i = 0; i < 6; ++i)
+    v.emplace_back(0.5 * std::cos(i * pi / 3), 0.5 * std::sin(i * pi / 3));
+  return extrusion("hexagonal prism", polygon(v), -0.25, 0.25);
+}
+
+/// A block (1 x 0.8, extruded over 0.8) whose top side has a step of `step` halfway
+/// along: a convex and a concave edge `step` apart, a feature smaller than a
+/// neighbourhood.
+inline Shape step_block(double step)
+{
+  return extrusion("step block", polygon({V2(-0.5, -0.4), V2(0.5, -0.4), V2(0.5, 0.4), V2(0.0, 0.4),
+                                          V2(0.0, 0.4 + step), V2(-0.5, 0.4 + step)}),
+                   -0.4, 0.4);
+}
+
+/// The block of `step_block()` whose step is `h_multiple` times the spacing of n
+/// points sampled on it (solved by fixed-point iteration).
+inline Shape step_block_for(std::size_t n, double h_multiple)
+{
+  double s = 0.02;
+  for (int it = 0; it < 20; ++it)
+    s = h_multiple * step_block(s).spacing(n);
+  return step_block(s);
+}
+
 inline Shape sphere()
 {
   Shape s;
