@@ -17,7 +17,10 @@
 // and over the points within 2 h of a sharp edge; the signed error there split by
 // the edge's convexity (bias and spread); the mean angle between the jet normals
 // of the output (same k) and the exact normals in the band; the Chamfer distance
-// both ways to the clean points (mean distances, so that holes and clusters count).
+// both ways to the clean points (mean distances, so that holes and clusters count);
+// and edge by edge, the RMS over the band of each sharp feature curve on its own
+// (the points nearest to it within 2 h), so that one edge that fails is not hidden
+// among the shape's others.
 // "EMD oriented" (plate only): emd_smooth_point_set given jet normals oriented by
 // the side of the exact normals, as a scanner's viewpoints would orient them.
 //
@@ -324,6 +327,7 @@ struct Cad_metrics
   double bias_convex = std::nan(""), spread_convex = std::nan("");
   double bias_concave = std::nan(""), spread_concave = std::nan("");
   double normal_band = std::nan("");
+  std::vector<double> band_by_curve; ///< per feature curve; NaN under `min_curve_points`
   double chamfer = std::nan(""), coverage = std::nan("");
   double seconds = std::nan("");
 };
@@ -339,6 +343,10 @@ static void mean_and_spread(const std::vector<double>& v, double& mean, double& 
   spread = std::sqrt(s / double(v.size()));
 }
 
+/// The fewest points in one feature curve's band for its RMS to count (about 1 %
+/// of the band of a 20,000-point cube's shortest edge is 40 points).
+static const std::size_t min_curve_points = 20;
+
 static Cad_metrics cad_metrics(const cad::Shape& shape, const std::vector<Point>& clean,
                                const std::vector<Point>& out, double h, unsigned k)
 {
@@ -346,15 +354,28 @@ static Cad_metrics cad_metrics(const cad::Shape& shape, const std::vector<Point>
   const std::size_t n = out.size();
   std::vector<double> d(n), signed_d(n), fd(n);
   std::vector<int> convex(n, 1);
+  std::vector<std::size_t> curve(n, 0);
   parallel_for(n, [&](std::size_t i) {
     const V3 p = to_v3(out[i]);
     d[i] = shape.distance(p);
     signed_d[i] = shape.inside(p) ? -d[i] : d[i];
     std::size_t f = 0;
     fd[i] = shape.feature_distance(p, &f);
+    curve[i] = f;
     if (!shape.features.empty())
       convex[i] = shape.features[f].convex ? 1 : 0;
   });
+  {
+    std::vector<double> s2(shape.features.size(), 0.0);
+    std::vector<std::size_t> c(shape.features.size(), 0);
+    for (std::size_t i = 0; i < n; ++i)
+      if (fd[i] <= 2 * h) {
+        s2[curve[i]] += d[i] * d[i];
+        ++c[curve[i]];
+      }
+    for (std::size_t f = 0; f < s2.size(); ++f)
+      m.band_by_curve.push_back(c[f] >= min_curve_points ? std::sqrt(s2[f] / double(c[f])) / h : std::nan(""));
+  }
   double s_all = 0, s_band = 0;
   std::size_t n_band = 0;
   std::vector<double> conv, conc;
@@ -639,7 +660,8 @@ static std::string cad_tables(const Options& o, const Cad_results& R, std::vecto
     }
   };
   Worst edge_vs_peer, all_vs_peer, sphere_vs_peer, heavy_vs_cgal, alg2_vs_alg1, k_growth, plate_vs_noisy,
-    plate_vs_peer, oriented_vs_noisy, oriented_vs_peer;
+    plate_vs_peer, oriented_vs_noisy, oriented_vs_peer, each_edge_vs_peer;
+  std::ostringstream by_edge; // rows of the edge-by-edge table
   for (const auto& [shape, by_sigma] : R)
     for (const auto& [sigma, by_k] : by_sigma)
       for (const auto& [k, by_method] : by_k) {
@@ -678,6 +700,54 @@ static std::string cad_tables(const Options& o, const Cad_results& R, std::vecto
           all_vs_peer.update(ea / best_all, where.str());
           const double a1 = get("EMD Alg.1", &Cad_metrics::rms_band);
           alg2_vs_alg1.update(eb / a1 / 0.8, where.str());
+          // Edge by edge: the curve where EMD's band compares worst to the best peer's.
+          const auto curve_med = [&](const std::string& m, std::size_t f) {
+            auto it = by_method.find(m);
+            if (it == by_method.end())
+              return std::nan("");
+            std::vector<double> x;
+            for (const Cad_metrics& c : it->second)
+              if (f < c.band_by_curve.size())
+                x.push_back(c.band_by_curve[f]);
+            return median(x);
+          };
+          const auto e_it = by_method.find("EMD");
+          const std::size_t curves = e_it == by_method.end() || e_it->second.empty() ? 0 : e_it->second[0].band_by_curve.size();
+          double worst = -1, worst_emd = 0, worst_peer = 0;
+          std::size_t worst_f = 0;
+          std::string worst_name;
+          for (std::size_t f = 0; f < curves; ++f) {
+            const double e = curve_med("EMD", f);
+            double best = INFINITY;
+            std::string name;
+            for (const std::string& p : peers) {
+              const double b = curve_med(p, f);
+              if (!std::isnan(b) && b < best) {
+                best = b;
+                name = p;
+              }
+            }
+            if (std::isnan(e) || !std::isfinite(best))
+              continue;
+            const double r = e / best / 0.8;
+            if (r > worst) {
+              worst = r;
+              worst_f = f;
+              worst_emd = e;
+              worst_peer = best;
+              worst_name = name;
+            }
+          }
+          if (worst >= 0) {
+            const cad::Feature_curve& c = make_shape(shape, o.points).features[worst_f];
+            std::ostringstream edge;
+            edge << "edge " << worst_f << " (" << (c.convex ? "convex" : "concave") << ' ' << format("%.0f", c.turn)
+                 << "°)";
+            each_edge_vs_peer.update(worst, where.str() + ", " + edge.str());
+            by_edge << "| " << shape << " | " << sigma << " | " << k << " | " << curves << " | " << edge.str() << " | "
+                    << format("%.3f", worst_emd) << " | " << worst_name << ' ' << format("%.3f", worst_peer) << " | "
+                    << format("%.3f", worst) << " |\n";
+          }
         }
         if (!sharp && sigma <= 1.0)
           sphere_vs_peer.update(ea / best_all / 0.8, where.str());
@@ -717,6 +787,15 @@ static std::string cad_tables(const Options& o, const Cad_results& R, std::vecto
   verdict("thin plate no worse than the best peer", plate_vs_peer);
   verdict("thin plate, oriented normals given, closer than the noisy input", oriented_vs_noisy);
   verdict("thin plate, oriented normals given, no worse than the best peer", oriented_vs_peer);
+  verdict("every edge on its own: its band ≤ 0.8 × the best peer's there (σ ≤ 1 h; a check beyond issue 19's "
+          "targets)",
+          each_edge_vs_peer);
+
+  md << "\nEdge by edge, σ ≤ 1 h: the feature curve where EMD's band (the points nearest to that curve, within "
+        "2 h) compares worst to the best peer's, ratio to 0.8 × the best peer (≤ 1 passes; curves with fewer than "
+     << min_curve_points << " points in their band are left out).\n\n";
+  md << "| shape | σ/h | k | curves | worst edge | EMD | best peer | ratio |\n|---|---|---|---|---|---|---|---|\n"
+     << by_edge.str();
 
   // Bias / spread by convexity, normals and Chamfer, for EMD and the peers at σ ≤ 1 h.
   md << "\nNear the edges (within 2 h), σ ≤ 1 h: signed error by convexity, bias / spread in h "
