@@ -343,8 +343,9 @@ static void mean_and_spread(const std::vector<double>& v, double& mean, double& 
   spread = std::sqrt(s / double(v.size()));
 }
 
-/// The fewest points in one feature curve's band for its RMS to count (about 1 %
-/// of the band of a 20,000-point cube's shortest edge is 40 points).
+/// The fewest points in one feature curve's band for its RMS to count: at 20,000
+/// points the prism's 150° edge holds about 80, and the RMS of fewer than 20 would
+/// be mostly chance.
 static const std::size_t min_curve_points = 20;
 
 static Cad_metrics cad_metrics(const cad::Shape& shape, const std::vector<Point>& clean,
