@@ -354,40 +354,31 @@ static Cad_metrics cad_metrics(const cad::Shape& shape, const std::vector<Point>
   Cad_metrics m;
   const std::size_t n = out.size();
   std::vector<double> d(n), signed_d(n), fd(n);
-  std::vector<int> convex(n, 1);
-  std::vector<std::size_t> curve(n, 0);
+  std::vector<std::size_t> curve(n, 0); // the nearest feature curve
   parallel_for(n, [&](std::size_t i) {
     const V3 p = to_v3(out[i]);
     d[i] = shape.distance(p);
     signed_d[i] = shape.inside(p) ? -d[i] : d[i];
-    std::size_t f = 0;
-    fd[i] = shape.feature_distance(p, &f);
-    curve[i] = f;
-    if (!shape.features.empty())
-      convex[i] = shape.features[f].convex ? 1 : 0;
+    fd[i] = shape.feature_distance(p, &curve[i]);
   });
-  {
-    std::vector<double> s2(shape.features.size(), 0.0);
-    std::vector<std::size_t> c(shape.features.size(), 0);
-    for (std::size_t i = 0; i < n; ++i)
-      if (fd[i] <= 2 * h) {
-        s2[curve[i]] += d[i] * d[i];
-        ++c[curve[i]];
-      }
-    for (std::size_t f = 0; f < s2.size(); ++f)
-      m.band_by_curve.push_back(c[f] >= min_curve_points ? std::sqrt(s2[f] / double(c[f])) / h : std::nan(""));
-  }
   double s_all = 0, s_band = 0;
   std::size_t n_band = 0;
   std::vector<double> conv, conc;
+  std::vector<double> s_curve(shape.features.size(), 0.0);
+  std::vector<std::size_t> n_curve(shape.features.size(), 0);
   for (std::size_t i = 0; i < n; ++i) {
     s_all += d[i] * d[i];
-    if (fd[i] <= 2 * h) {
+    if (fd[i] <= 2 * h) { // only with features: fd is infinite without
       s_band += d[i] * d[i];
       ++n_band;
-      (convex[i] ? conv : conc).push_back(signed_d[i] / h);
+      s_curve[curve[i]] += d[i] * d[i];
+      ++n_curve[curve[i]];
+      (shape.features[curve[i]].convex ? conv : conc).push_back(signed_d[i] / h);
     }
   }
+  for (std::size_t f = 0; f < s_curve.size(); ++f)
+    m.band_by_curve.push_back(n_curve[f] >= min_curve_points ? std::sqrt(s_curve[f] / double(n_curve[f])) / h
+                                                             : std::nan(""));
   m.rms_all = std::sqrt(s_all / double(n)) / h;
   if (n_band) {
     m.rms_band = std::sqrt(s_band / double(n_band)) / h;
@@ -663,7 +654,8 @@ static std::string cad_tables(const Options& o, const Cad_results& R, std::vecto
   Worst edge_vs_peer, all_vs_peer, sphere_vs_peer, heavy_vs_cgal, alg2_vs_alg1, k_growth, plate_vs_noisy,
     plate_vs_peer, oriented_vs_noisy, oriented_vs_peer, each_edge_vs_peer;
   std::ostringstream by_edge; // rows of the edge-by-edge table
-  for (const auto& [shape, by_sigma] : R)
+  for (const auto& [shape, by_sigma] : R) {
+    const std::vector<cad::Feature_curve> curves = make_shape(shape, o.points).features;
     for (const auto& [sigma, by_k] : by_sigma)
       for (const auto& [k, by_method] : by_k) {
         md << "| " << shape << " | " << sigma << " | " << k << " |";
@@ -712,12 +704,10 @@ static std::string cad_tables(const Options& o, const Cad_results& R, std::vecto
                 x.push_back(c.band_by_curve[f]);
             return median(x);
           };
-          const auto e_it = by_method.find("EMD");
-          const std::size_t curves = e_it == by_method.end() || e_it->second.empty() ? 0 : e_it->second[0].band_by_curve.size();
           double worst = -1, worst_emd = 0, worst_peer = 0;
           std::size_t worst_f = 0;
           std::string worst_name;
-          for (std::size_t f = 0; f < curves; ++f) {
+          for (std::size_t f = 0; f < curves.size(); ++f) {
             const double e = curve_med("EMD", f);
             double best = INFINITY;
             std::string name;
@@ -740,12 +730,12 @@ static std::string cad_tables(const Options& o, const Cad_results& R, std::vecto
             }
           }
           if (worst >= 0) {
-            const cad::Feature_curve& c = make_shape(shape, o.points).features[worst_f];
+            const cad::Feature_curve& c = curves[worst_f];
             std::ostringstream edge;
             edge << "edge " << worst_f << " (" << (c.convex ? "convex" : "concave") << ' ' << format("%.0f", c.turn)
                  << "°)";
             each_edge_vs_peer.update(worst, where.str() + ", " + edge.str());
-            by_edge << "| " << shape << " | " << sigma << " | " << k << " | " << curves << " | " << edge.str() << " | "
+            by_edge << "| " << shape << " | " << sigma << " | " << k << " | " << curves.size() << " | " << edge.str() << " | "
                     << format("%.3f", worst_emd) << " | " << worst_name << ' ' << format("%.3f", worst_peer) << " | "
                     << format("%.3f", worst) << " |\n";
           }
@@ -770,6 +760,7 @@ static std::string cad_tables(const Options& o, const Cad_results& R, std::vecto
             k_growth.update(eb / med(it->second, &Cad_metrics::rms_band) / 1.1, where.str());
         }
       }
+  }
   const auto verdict = [&](const char* what, const Worst& w) {
     if (w.value < 0)
       return;
