@@ -10,6 +10,7 @@
 #define CGAL_POINT_SET_EMD_3_INTERNAL_FEATURE_NORMALS_H
 
 #include <CGAL/Point_set_EMD_3/internal/concurrency.h>
+#include <CGAL/Point_set_EMD_3/internal/crease_normals.h>
 #include <CGAL/Point_set_EMD_3/internal/gaussian_weights.h>
 #include <CGAL/Point_set_EMD_3/internal/local_geometry.h>
 #include <CGAL/Point_set_EMD_3/internal/point_cloud.h>
@@ -146,10 +147,15 @@ std::vector<Vec3> shifted_neighborhood_normals(const Local_points& cloud, const 
 /// n_i <- normalise(Σ_j w_ij n_j), j over i and its neighbours, with
 /// w_ij = exp(-((1 - n_i·n_j) / (1 - cos `angle`))² / 2) exp(-(n_j·(p_i - p_j))² / (2 s²)),
 /// s = `offset_scale`: a neighbour counts if its normal is close to n_i and its
-/// tangent plane passes near p_i, so the other side of an edge does not.
+/// tangent plane passes near p_i, so the other side of an edge does not. At a
+/// crease point (`other_face` given and `(*other_face)[i]` not zero: `crease_normals()`) the
+/// neighbours whose normal is nearer the other face's than n_i are left out: the
+/// weights above still give a neighbour 30° off 0.085 at 20°, and over the filter's
+/// passes the faces of a shallow crease blended.
 template <typename ConcurrencyTag>
 void filter_normals(const Local_points& cloud, const Neighborhood& nb, std::vector<Vec3>& normals,
-                    double angle, double offset_scale, std::size_t iterations)
+                    double angle, double offset_scale, std::size_t iterations,
+                    const std::vector<Vec3>* other_face = nullptr)
 {
   const std::size_t n = normals.size(), k = nb.k;
   const double s = 1.0 - std::cos(angle);
@@ -168,6 +174,14 @@ void filter_normals(const Local_points& cloud, const Neighborhood& nb, std::vect
         w[a] = -e * e * inv - o * o * inv_o;
       }
       exp_nonpositive(w.data(), w.data(), k);
+      if (other_face && (*other_face)[i].squaredNorm() > 0) {
+        const Vec3& o = (*other_face)[i];
+        for (std::size_t a = 0; a < k; ++a) {
+          const Vec3& m = normals[nb.neighbors(i)[a]];
+          if (std::abs(m.dot(o)) > std::abs(m.dot(normals[i])))
+            w[a] = 0;
+        }
+      }
       Vec3 sum = normals[i];
       for (std::size_t a = 0; a < k; ++a)
         sum += w[a] * normals[nb.neighbors(i)[a]];
@@ -185,16 +199,20 @@ void filter_normals(const Local_points& cloud, const Neighborhood& nb, std::vect
 /// s = `offset_scale`, plus 0.02; the point's own face gets the votes of the
 /// neighbours that share its normal. The point takes the mean normal of the face
 /// with the most votes: it joins the face whose planes pass through it. Filtering
-/// alone cannot do this, because it ignores the normals of the other face.
+/// alone cannot do this, because it ignores the normals of the other face. The
+/// crease points of `crease_normals()` (`(*other_face)[i]` not zero) have chosen their
+/// face already and keep their normal.
 template <typename ConcurrencyTag>
 void face_vote_normals(const Local_points& cloud, const Neighborhood& nb, std::vector<Vec3>& normals,
-                       double angle, double offset_scale)
+                       double angle, double offset_scale, const std::vector<Vec3>* other_face = nullptr)
 {
   const std::size_t n = normals.size(), k = nb.k;
   const double c = std::cos(angle);
   const double inv = 1.0 / (2.0 * offset_scale * offset_scale);
   std::vector<Vec3> next = normals;
   for_each_index<ConcurrencyTag>(0, n, [&](std::size_t i) {
+    if (other_face && (*other_face)[i].squaredNorm() > 0)
+      return;
     const Vec3& ni = normals[i];
     const Vec3& pi = cloud.local[i];
     thread_local std::vector<double> votes;
@@ -287,11 +305,12 @@ inline double default_normal_filter_angle(double scatter)
 /// The normals of the feature-aware operator, over the neighbourhoods `nb` (larger
 /// than the decomposition's: see `feature_neighborhood_size()`), starting from the
 /// oriented normals `oriented` and judged against the noise level `noise`:
-/// shifted neighbourhoods, three passes of filtering, then five rounds of face votes
-/// each followed by one pass of filtering. Oriented like `oriented`. (Five passes
-/// first cost more time; three rounds lost to Algorithm 1 near the edges of
-/// test_denoising's capped cylinder; measurements: benchmark/README.md, "What was built,
-/// and what was tried" and "Oriented normals and thin sheets (3256c4e)".)
+/// shifted neighbourhoods, crease normals (`crease_normals()`), three passes of
+/// filtering, then five rounds of face votes each followed by one pass of filtering.
+/// Oriented like `oriented`. (Five passes first cost more time; three rounds lost to
+/// Algorithm 1 near the edges of test_denoising's capped cylinder; measurements:
+/// benchmark/README.md, "What was built, and what was tried" and "Oriented normals and
+/// thin sheets (3256c4e)".)
 ///
 /// The filter's angular scale is `filter_angle` degrees, or if that is 0
 /// `default_normal_filter_angle()`; the angle used is written to `used_angle`.
@@ -307,10 +326,12 @@ std::vector<Vec3> feature_aware_normals(const Local_points& cloud, const Neighbo
   if (used_angle)
     *used_angle = degrees;
   const double filter = degrees * CGAL_PI / 180.0;
-  filter_normals<ConcurrencyTag>(cloud, nb, normals, filter, 1.5 * s, 3);
+  std::vector<Vec3> other; // at crease points, the other face's normal
+  crease_normals<ConcurrencyTag>(cloud, nb, normals, other);
+  filter_normals<ConcurrencyTag>(cloud, nb, normals, filter, 1.5 * s, 3, &other);
   for (int round = 0; round < 5; ++round) {
-    face_vote_normals<ConcurrencyTag>(cloud, nb, normals, angle, s);
-    filter_normals<ConcurrencyTag>(cloud, nb, normals, filter, 1.5 * s, 1);
+    face_vote_normals<ConcurrencyTag>(cloud, nb, normals, angle, s, &other);
+    filter_normals<ConcurrencyTag>(cloud, nb, normals, filter, 1.5 * s, 1, &other);
   }
   return normals;
 }
