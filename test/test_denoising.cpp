@@ -77,23 +77,34 @@ static void compare(const Shape& shape, double sigma_in_h, bool has_features)
 struct Cad_rms
 {
   double all, band; // RMS distance to the surface / h: all points, within 2 h of an edge
+  double curve;     // within 2 h of the edge `shallow_curve` of the shape, those nearest it
 };
+
+/// The feature curve whose band `cad_rms()` also keeps: the prism's first vertical
+/// edge, where the normals turn by 30° (its interior angle is 150°); printed for the
+/// prism only.
+static const std::size_t shallow_curve = 0;
 
 static Cad_rms cad_rms(const cad::Shape& shape, const std::vector<Point>& p, double h)
 {
-  double s_all = 0, s_band = 0;
-  std::size_t n_band = 0;
+  double s_all = 0, s_band = 0, s_curve = 0;
+  std::size_t n_band = 0, n_curve = 0;
   for (const Point& q : p) {
     const cad::V3 v(q.x(), q.y(), q.z());
     const double d2 = std::pow(shape.distance(v), 2);
     s_all += d2;
-    if (shape.feature_distance(v) < 2.0 * h) {
+    std::size_t nearest = 0;
+    if (shape.feature_distance(v, &nearest) < 2.0 * h) {
       s_band += d2;
       ++n_band;
+      if (nearest == shallow_curve) {
+        s_curve += d2;
+        ++n_curve;
+      }
     }
   }
-  return {std::sqrt(s_all / double(p.size())) / h,
-          n_band ? std::sqrt(s_band / double(n_band)) / h : std::nan("")};
+  return {std::sqrt(s_all / double(p.size())) / h, n_band ? std::sqrt(s_band / double(n_band)) / h : std::nan(""),
+          n_curve ? std::sqrt(s_curve / double(n_curve)) / h : std::nan("")};
 }
 
 static std::vector<Point> bilateral(const std::vector<Point>& p, unsigned int kk)
@@ -116,6 +127,7 @@ struct Cad_run
   Cad_rms noisy, jet, bil, emd, alg1;
   double best_all() const { return std::min(jet.all, bil.all); }
   double best_band() const { return std::min(jet.band, bil.band); }
+  double best_curve() const { return std::min(jet.curve, bil.curve); }
 };
 
 static double median3(double a, double b, double c) { return std::max(std::min(a, b), std::min(std::max(a, b), c)); }
@@ -139,7 +151,8 @@ static Cad_run cad_run(const cad::Shape& shape, std::size_t n, double sigma, uns
     std::vector<Point> jet = noisy, emd = noisy, a1 = noisy;
     CGAL::jet_smooth_point_set<Tag>(jet, kk);
     CGAL::emd_smooth_point_set<Tag>(emd, kk, EMD::parameters::normal_filter_angle(filter_angle));
-    Cad_run r{cad_rms(shape, noisy, h), cad_rms(shape, jet, h), cad_rms(shape, bilateral(noisy, kk), h), cad_rms(shape, emd, h), {std::nan(""), std::nan("")}};
+    Cad_run r{cad_rms(shape, noisy, h), cad_rms(shape, jet, h), cad_rms(shape, bilateral(noisy, kk), h),
+              cad_rms(shape, emd, h), {std::nan(""), std::nan(""), std::nan("")}};
     if (alg1) {
       CGAL::emd_smooth_point_set<Tag>(a1, kk,
                                       EMD::parameters::decomposition_algorithm(EMD::Decomposition_algorithm::MESH_FREE_EMD));
@@ -149,13 +162,17 @@ static Cad_run cad_run(const cad::Shape& shape, std::size_t n, double sigma, uns
   }
   const auto med = [&](Cad_rms Cad_run::*m) {
     return Cad_rms{median3((runs[0].*m).all, (runs[1].*m).all, (runs[2].*m).all),
-                   median3((runs[0].*m).band, (runs[1].*m).band, (runs[2].*m).band)};
+                   median3((runs[0].*m).band, (runs[1].*m).band, (runs[2].*m).band),
+                   median3((runs[0].*m).curve, (runs[1].*m).curve, (runs[2].*m).curve)};
   };
   Cad_run out{med(&Cad_run::noisy), med(&Cad_run::jet), med(&Cad_run::bil), med(&Cad_run::emd), med(&Cad_run::alg1)};
   std::cout << "  " << shape.name << ", " << n << " points, sigma = " << sigma << " h, k = " << kk
             << " (median RMS / h, all | band): noisy " << out.noisy.all << " | " << out.noisy.band << "; jet "
             << out.jet.all << " | " << out.jet.band << "; bilateral " << out.bil.all << " | " << out.bil.band
             << "; emd " << out.emd.all << " | " << out.emd.band;
+  if (shape.name.rfind("prism", 0) == 0)
+    std::cout << "; edge " << shallow_curve << ": jet " << out.jet.curve << ", bilateral " << out.bil.curve << ", emd "
+              << out.emd.curve;
   if (alg1)
     std::cout << "; Alg. 1 " << out.alg1.all << " | " << out.alg1.band;
   std::cout << std::endl;
@@ -178,6 +195,13 @@ static void benchmark_targets()
       check(r.emd.band <= 0.8 * r.best_band(), "  edge band <= 0.8 x the best peer's (emd / best)",
             r.emd.band / r.best_band());
       check(r.emd.all <= r.best_all(), "  overall <= the best peer's (emd / best)", r.emd.all / r.best_all());
+      // The 150° edge alone (internal/crease_normals.h): before the crease normals EMD's
+      // band there read 1.24 / 2.13 / 0.83 / 1.54 x the best peer's at (σ, k) = (0.5, 15),
+      // (0.5, 30), (1, 15), (1, 30); with them 0.84 / 1.27 / 0.70 / 1.00. Asserted at
+      // k = 15 only: at k = 30 it still fails (benchmark/README.md, "Crease normals").
+      if (kk == 15u)
+        check(r.emd.curve <= r.best_curve(), "  the 150-degree edge alone: band <= the best peer's (emd / best)",
+              r.emd.curve / r.best_curve());
       if (alg1)
         check(r.emd.band <= 0.8 * r.alg1.band, "  Algorithm 2's edge band <= 0.8 x Algorithm 1's (Alg. 2 / Alg. 1)",
               r.emd.band / r.alg1.band);
