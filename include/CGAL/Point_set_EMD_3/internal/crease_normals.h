@@ -74,7 +74,6 @@ std::size_t crease_normals(const Local_points& cloud, const Neighborhood& nb, st
   other.assign(n, Vec3::Zero());
   if (m < 2 * settings.min_group)
     return 0;
-  std::vector<char> crease(n, 0);
   for_each_index<ConcurrencyTag>(0, n, [&](std::size_t i) {
     const Vec3& pi = cloud.local[i];
     const Neighbor_index* nbr = nb.neighbors(i);
@@ -140,8 +139,11 @@ std::size_t crease_normals(const Local_points& cloud, const Neighborhood& nb, st
     for (std::size_t c = split; c < m; ++c)
       group[t[c].second] = 1;
     // each group's plane from its points nearest p_i: the point itself, then its
-    // neighbours in order of distance; each normal turned towards the sum so far
-    // (`face`), and their orientations summed as given (`oriented_sum`)
+    // neighbours in order of distance (`chosen`, positions a); each normal turned
+    // towards the sum so far (`face`), and their orientations summed as given
+    // (`oriented_sum`)
+    thread_local std::vector<std::size_t> chosen;
+    chosen.clear();
     Vec3 face[2] = {Vec3::Zero(), Vec3::Zero()}, centroid[2] = {Vec3::Zero(), Vec3::Zero()};
     Vec3 oriented_sum[2] = {Vec3::Zero(), Vec3::Zero()};
     std::size_t count[2] = {0, 0};
@@ -155,6 +157,7 @@ std::size_t crease_normals(const Local_points& cloud, const Neighborhood& nb, st
       oriented_sum[g] += v;
       centroid[g] += a == k ? Vec3::Zero() : Vec3(cloud.local[nbr[a]] - pi);
       ++count[g];
+      chosen.push_back(a);
     }
     if (count[0] < 3 || count[1] < 3 || !(face[0].norm() > 0) || !(face[1].norm() > 0))
       return;
@@ -169,13 +172,8 @@ std::size_t crease_normals(const Local_points& cloud, const Neighborhood& nb, st
     // span, where two faces that differ across it (a thin part's two sides beside a
     // third face) look like one
     double spread = 0;
-    for (std::size_t r = 0, seen[2] = {0, 0}; r < m; ++r) {
-      const std::size_t a = r == 0 ? k : r - 1;
-      const int g = group[a];
-      if (seen[g] >= settings.face_points)
-        continue;
-      ++seen[g];
-      const double c = normal_at(a).dot(face[g]);
+    for (const std::size_t a : chosen) {
+      const double c = normal_at(a).dot(face[group[a]]);
       spread += 1.0 - c * c;
     }
     if (!(std::sqrt(1.0 - c01 * c01) > settings.face_ratio * std::sqrt(spread / double(count[0] + count[1]))))
@@ -207,10 +205,9 @@ std::size_t crease_normals(const Local_points& cloud, const Neighborhood& nb, st
     const double sign = f.dot(oriented_sum[own]) != 0 ? f.dot(oriented_sum[own]) : f.dot(normals[i]);
     next[i] = sign < 0 ? Vec3(-f) : f;
     other[i] = face[1 - own];
-    crease[i] = 1;
   });
   normals.swap(next);
-  return std::size_t(std::count(crease.begin(), crease.end(), char(1)));
+  return std::size_t(std::count_if(other.begin(), other.end(), [](const Vec3& o) { return o.squaredNorm() > 0; }));
 }
 
 } // namespace internal
