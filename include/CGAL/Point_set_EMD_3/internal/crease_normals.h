@@ -139,9 +139,9 @@ std::size_t crease_normals(const Local_points& cloud, const Neighborhood& nb, st
     for (std::size_t c = split; c < m; ++c)
       group[t[c].second] = 1;
     // each group's plane from its points nearest p_i: the point itself, then its
-    // neighbours in order of distance (`chosen`, positions a); each normal turned
-    // towards the sum so far (`face`), and their orientations summed as given
-    // (`oriented_sum`)
+    // neighbours in order of distance; each normal turned towards the sum so far
+    // (`face`), and their orientations summed as given (`oriented_sum`). `chosen`
+    // keeps the positions taken, in this order, for the one-face test below.
     thread_local std::vector<std::size_t> chosen;
     chosen.clear();
     Vec3 face[2] = {Vec3::Zero(), Vec3::Zero()}, centroid[2] = {Vec3::Zero(), Vec3::Zero()};
@@ -168,9 +168,9 @@ std::size_t crease_normals(const Local_points& cloud, const Neighborhood& nb, st
     const double c01 = face[0].dot(face[1]);
     if (!(std::abs(c01) < cos_min))
       return;
-    // each group one face, in 3-D: the split above sees the normals in the plane they
-    // span, where two faces that differ across it (a thin part's two sides beside a
-    // third face) look like one
+    // each group one face, in 3-D, over the points that gave its plane: the split
+    // above sees the normals in the plane they span, where two faces that differ
+    // across it (a thin part's two sides beside a third face) look like one
     double spread = 0;
     for (const std::size_t a : chosen) {
       const double c = normal_at(a).dot(face[group[a]]);
@@ -207,6 +207,7 @@ std::size_t crease_normals(const Local_points& cloud, const Neighborhood& nb, st
     other[i] = face[1 - own];
   });
   normals.swap(next);
+  // `other` is non-zero exactly at the crease points
   return std::size_t(std::count_if(other.begin(), other.end(), [](const Vec3& o) { return o.squaredNorm() > 0; }));
 }
 
