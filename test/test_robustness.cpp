@@ -15,6 +15,8 @@
 #include <CGAL/emd_detect_feature_points.h>
 #include <CGAL/emd_enhance_point_set.h>
 #include <CGAL/emd_smooth_point_set.h>
+#include <CGAL/emd_smooth_point_set_in_tiles.h>
+#include <CGAL/Point_set_EMD_3/Point_set_mode_decomposition.h>
 #include <CGAL/point_set_laplacian_matrix.h>
 
 #include <cstring>
@@ -152,6 +154,131 @@ static void test_input_order()
     }
   check(L_differ == 0, "Laplacian matrix of the shuffled cloud: the shuffled matrix, bitwise (entries differing)",
         double(L_differ));
+}
+
+static bool all_finite(const std::vector<double>& v)
+{
+  for (double x : v)
+    if (!std::isfinite(x))
+      return false;
+  return true;
+}
+
+static bool all_finite(const std::vector<Point>& v)
+{
+  for (const Point& p : v)
+    if (!std::isfinite(p.x()) || !std::isfinite(p.y()) || !std::isfinite(p.z()))
+      return false;
+  return true;
+}
+
+// Runs `call` and reports whether it threw Invalid_input (printing its message).
+template <typename Call>
+static bool throws_invalid(Call call)
+{
+  try {
+    call();
+  } catch (const EMD::Invalid_input& e) {
+    std::cout << "    (" << e.what() << ")" << std::endl;
+    return true;
+  }
+  return false;
+}
+
+// Valid values at the edges of double precision, and values outside an enum, found by
+// a fuzzing run: each once gave a NaN, a wrong rejection or no error at all.
+static void test_extreme_values()
+{
+  std::cout << "Extreme but valid values, and enums out of range" << std::endl;
+  const Indexed_cloud sphere(sample_sphere(300, 1.0));
+  {
+    // a noise level of 1e-300: the offset gate's exponent overflowed and the signal was NaN
+    Indexed_cloud c = sphere;
+    EMD::Point_set_mode_decomposition<CGAL::Sequential_tag> d;
+    d.compute(c.indices, k, EMD::parameters::noise_level(1e-300, EMD::parameters::feature_aware_laplacian(true, CGAL::parameters::point_map(c.point_map()))));
+    check(all_finite(d.signal()) && d.noise_level() > 0, "  noise_level = 1e-300: a finite signal, the floor of the estimates used",
+          d.noise_level());
+    std::vector<Point> out = c.points;
+    const bool done = CGAL::emd_smooth_point_set<CGAL::Sequential_tag>(out, k, EMD::parameters::noise_level(1e-300));
+    check(done && all_finite(out), "  emd_smooth_point_set with noise_level = 1e-300: finite output");
+  }
+  {
+    // coefficients whose sum overflows are the caller's error (a noisy sphere: IMFs of
+    // order 1, so that 1.7e308 times their sum overflows)
+    std::vector<Point_with_normal> pwn = sample_sphere(300, 1.0);
+    add_gaussian_noise(pwn, 0.01, 3);
+    Indexed_cloud c(pwn);
+    EMD::Point_set_mode_decomposition<CGAL::Sequential_tag> d;
+    d.compute(c.indices, k, CGAL::parameters::point_map(c.point_map()));
+    const std::vector<double> phi(d.number_of_imfs(), 1.7e308);
+    std::vector<double> sum = d.residue();
+    for (std::size_t i = 0; i < d.number_of_imfs(); ++i) {
+      const std::vector<double> h = d.imf(i);
+      for (std::size_t p = 0; p < sum.size(); ++p)
+        sum[p] += phi[i] * h[p];
+    }
+    check(!all_finite(sum), "  (the sum of these coefficients' IMFs overflows)");
+    check(throws_invalid([&] { d.synthesize(phi); }), "  synthesize() with coefficients whose sum overflows: Invalid_input");
+  }
+  {
+    // normals of any finite nonzero length are valid, however long or short
+    Indexed_cloud unit = sphere, tiny = sphere, huge = sphere;
+    for (std::size_t i = 0; i < unit.size(); ++i) {
+      tiny.normals[i] = 1e-170 * unit.normals[i];
+      huge.normals[i] = 1e300 * unit.normals[i];
+    }
+    std::vector<double> fu(unit.size()), ft(unit.size()), fh(unit.size());
+    CGAL::compute_laplacian_signal<CGAL::Sequential_tag>(unit.indices, k, EMD::parameters::signal_map(CGAL::make_property_map(fu)).point_map(unit.point_map()).normal_map(unit.normal_map()));
+    bool ok = true;
+    try {
+      CGAL::compute_laplacian_signal<CGAL::Sequential_tag>(tiny.indices, k, EMD::parameters::signal_map(CGAL::make_property_map(ft)).point_map(tiny.point_map()).normal_map(tiny.normal_map()));
+      CGAL::compute_laplacian_signal<CGAL::Sequential_tag>(huge.indices, k, EMD::parameters::signal_map(CGAL::make_property_map(fh)).point_map(huge.point_map()).normal_map(huge.normal_map()));
+    } catch (const std::exception& e) {
+      std::cout << "    (" << e.what() << ")" << std::endl;
+      ok = false;
+    }
+    const double scale = max_abs(fu);
+    check(ok && max_abs_difference(fu, ft) <= 1e-12 * scale && max_abs_difference(fu, fh) <= 1e-12 * scale,
+          "  normals of length 1e-170 and 1e300: the signal of unit normals (max difference / max |f|)",
+          ok ? std::max(max_abs_difference(fu, ft), max_abs_difference(fu, fh)) / scale : -1.0);
+  }
+  {
+    Indexed_cloud c = sphere;
+    std::vector<Eigen::Vector3d> sides(c.size(), Eigen::Vector3d::Zero());
+    sides[7] = Eigen::Vector3d(std::numeric_limits<double>::quiet_NaN(), 0, 1);
+    EMD::Point_set_mode_decomposition<CGAL::Sequential_tag> d;
+    check(throws_invalid([&] {
+            d.compute(c.indices, k, EMD::parameters::sheet_sides(&sides, EMD::parameters::feature_aware_laplacian(true, CGAL::parameters::point_map(c.point_map()))));
+          }),
+          "  sheet_sides with a NaN vector: Invalid_input");
+    check(throws_invalid([&] {
+            d.compute(c.indices, k, EMD::parameters::decomposition_algorithm(EMD::Decomposition_algorithm(7), CGAL::parameters::point_map(c.point_map())));
+          }),
+          "  decomposition_algorithm out of the enum: Invalid_input");
+    check(throws_invalid([&] {
+            d.compute(c.indices, k, EMD::parameters::mean_envelope(EMD::Mean_envelope(7), CGAL::parameters::point_map(c.point_map())));
+          }),
+          "  mean_envelope out of the enum: Invalid_input");
+  }
+  {
+    // tiles of a cloud whose every point has an exact copy: the spacing counts each once
+    std::vector<Point> pts;
+    for (const auto& p : sample_sphere(1100, 1.0)) {
+      pts.push_back(p.first);
+      pts.push_back(p.first);
+    }
+    bool ok = true;
+    try {
+      CGAL::emd_smooth_point_set_in_tiles<CGAL::Sequential_tag>(pts, k, EMD::parameters::tile_size(1000));
+    } catch (const std::exception& e) {
+      std::cout << "    (" << e.what() << ")" << std::endl;
+      ok = false;
+    }
+    bool copies_agree = true;
+    for (std::size_t i = 0; i + 1 < pts.size(); i += 2)
+      copies_agree = copies_agree && pts[i] == pts[i + 1];
+    check(ok && all_finite(pts) && copies_agree, "  tiles of a cloud of exact pairs: finite output, each pair's copies alike");
+  }
 }
 
 // Runs `call`, expects Invalid_input, and checks that `sentinel` was not written.
@@ -769,6 +896,7 @@ int main()
   test_noise_free();
   test_input_order();
   test_bad_input();
+  test_extreme_values();
   test_named_parameter_orders();
   test_cancellation();
   test_coincident_points();

@@ -186,7 +186,8 @@ namespace CGAL {
                          `Point_set_EMD_3::Point_set_mode_decomposition::compute()` estimates it
                          (see `Point_set_EMD_3::Point_set_mode_decomposition::noise_level()`),
                          and kept for the later passes}
-       \cgalParamExtra{Used only with the feature-aware operator.}
+       \cgalParamExtra{Used only with the feature-aware operator. Values below 0.003 times the
+                       mean spacing count as that, the floor of the estimates.}
      \cgalParamNEnd
 
      \cgalParamNBegin{normal_filter_angle}

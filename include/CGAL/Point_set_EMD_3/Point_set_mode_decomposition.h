@@ -316,7 +316,8 @@ public:
          \cgalParamType{`double`, finite and positive}
          \cgalParamDefault{estimated from the points (the noise about each point's own sheet;
                            the value used is returned by `noise_level()`)}
-         \cgalParamExtra{Used only with the feature-aware operator.}
+         \cgalParamExtra{Used only with the feature-aware operator. Values below 0.003 times the
+                         mean spacing count as that, the floor of the estimates.}
        \cgalParamNEnd
 
        \cgalParamNBegin{normal_filter_angle}
@@ -426,6 +427,9 @@ public:
                                              feature_operator ? &normal_factor : nullptr))
       return false;
     std::vector<double> f = internal::laplacian_signal(*geometry, L, normals);
+    for (double x : f)
+      if (!std::isfinite(x))
+        throw Numerical_failure("the signal of Eq. 2-3 is not finite");
 
     Eigen::SparseMatrix<double> L_envelope;
     if (feature_aware) {
@@ -502,8 +506,8 @@ public:
   const std::vector<Vector>& normals() const { return coincident().any() ? m_input_normals : m_normals; }
   /// Sifting iterations per IMF (1 for Algorithm 2).
   const std::vector<std::size_t>& sifting_iterations() const { return m_result.sifting_iterations; }
-  /// The σ of the feature-aware operator's offset gate: the user's `noise_level`,
-  /// or the noise of the points about their own sheet, estimated (the RMS offset,
+  /// The σ of the feature-aware operator's offset gate: the user's `noise_level`
+  /// (at least 0.003 times the mean spacing), or the noise of the points about their own sheet, estimated (the RMS offset,
   /// along a point's normal, of its neighbours of like normal from the level of its
   /// sheet, trimmed at 3σ and iterated to a fixed point); 0 when the operator is off.
   double noise_level() const { return m_noise; }
@@ -538,8 +542,8 @@ public:
   }
 
   /// f' = Σ φ_i h_i + r_d (Eq. 23). Missing coefficients count as 1. Throws
-  /// `Invalid_input` if the decomposition has not been computed or a coefficient is
-  /// not finite.
+  /// `Invalid_input` if the decomposition has not been computed, a coefficient is
+  /// not finite, or the coefficients are so large that f' is not finite.
   std::vector<double> synthesize(const std::vector<double>& phi) const
   {
     check_computed();
@@ -549,6 +553,8 @@ public:
     Eigen::VectorXd g = m_result.residue;
     for (std::size_t i = 0; i < m_result.imfs.size(); ++i)
       g += (i < phi.size() ? phi[i] : 1.0) * m_result.imfs[i];
+    if (!g.allFinite())
+      throw Invalid_input("the scaling coefficients are too large: the synthesized signal is not finite");
     return coincident().expand(to_std(g));
   }
 

@@ -47,9 +47,13 @@ Decomposition_settings read_decomposition_settings(const NamedParameters& np)
   Decomposition_settings s;
   s.algorithm = choose_parameter(get_parameter(np, internal_np::decomposition_algorithm),
                                  Decomposition_algorithm::FEATURE_PRESERVING_EMD);
+  if (s.algorithm != Decomposition_algorithm::MESH_FREE_EMD && s.algorithm != Decomposition_algorithm::FEATURE_PRESERVING_EMD)
+    throw Invalid_input("decomposition_algorithm is not a value of Decomposition_algorithm");
   const bool fp = s.algorithm == Decomposition_algorithm::FEATURE_PRESERVING_EMD;
   s.mean = choose_parameter(get_parameter(np, internal_np::mean_envelope),
                             fp ? Mean_envelope::SHOCK_FILTER : Mean_envelope::AVERAGE);
+  if (s.mean != Mean_envelope::AVERAGE && s.mean != Mean_envelope::SHOCK_FILTER)
+    throw Invalid_input("mean_envelope is not a value of Mean_envelope");
   s.number_of_imfs = count_parameter(np, internal_np::number_of_imfs, "number_of_imfs", 3, 1, 1000);
   s.sd_threshold = choose_parameter(get_parameter(np, internal_np::sd_threshold), 0.2);
   s.max_sifting_iterations = count_parameter(

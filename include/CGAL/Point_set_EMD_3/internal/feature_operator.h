@@ -65,8 +65,10 @@ bool feature_operator_inputs(const Local_geometry& geometry, Neighborhood& featu
   // were (measurements: benchmark/README.md, "Choices the paper leaves open" and
   // "What was built, and what was tried"). σ is the noise about the sheet
   // (sheet_noise()) unless the user gives `noise_level`.
+  // Floored at noise_floor() like the estimates: a σ of 1e-160 spacings made the
+  // gate's exponent overflow.
   out.gate_sigma = s.noise_level > 0
-                       ? s.noise_level
+                       ? (std::max)(s.noise_level, least_noise)
                        : (std::max)(sheet_noise<ConcurrencyTag>(geometry.cloud, feature_nb, normals, noise), least_noise);
   return progress.report(0.9); // compute() reports the stage's end
 }

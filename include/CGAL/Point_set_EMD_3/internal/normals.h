@@ -44,8 +44,12 @@ std::vector<Vec3> read_normals(const PointRange& points, NormalMap normal_map)
   std::size_t index = 0;
   for (const auto& item : points) {
     const auto& v = get(normal_map, item);
-    const Vec3 n(CGAL::to_double(v.x()), CGAL::to_double(v.y()), CGAL::to_double(v.z()));
-    const double len = n.norm();
+    Vec3 n(CGAL::to_double(v.x()), CGAL::to_double(v.y()), CGAL::to_double(v.z()));
+    double len = n.norm();
+    if (n.allFinite() && !(std::isfinite(len) && len > 0) && n.cwiseAbs().maxCoeff() > 0) {
+      n /= n.cwiseAbs().maxCoeff(); // a normal so long or short that its norm over- or underflows
+      len = n.norm();
+    }
     if (!std::isfinite(len) || !(len > 0)) {
       std::ostringstream os;
       os << "the normal of point " << index << " is zero or not finite";

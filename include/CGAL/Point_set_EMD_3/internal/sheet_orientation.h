@@ -297,6 +297,9 @@ std::vector<Vec3> sheet_sides_of_pass(const Local_points& cloud, const Neighborh
     if (!earlier->empty()) {
       if (earlier->size() != input_size)
         throw Invalid_input("sheet_sides must hold one vector per point, or none");
+      for (const Vec3& v : *earlier)
+        if (!v.allFinite())
+          throw Invalid_input("sheet_sides has a vector that is not finite");
       sides = coincident.compact(std::vector<Vec3>(*earlier));
     }
   } else {

@@ -53,7 +53,8 @@ inline std::string without_package_prefix(const std::string& message)
 
 /// The mean distance to the nearest neighbour, over at most `samples` points spread
 /// evenly through the input order (the whole cloud is in the tree, so each sampled
-/// distance is exact).
+/// distance is exact). Exact copies of a point do not count as its neighbours, as the
+/// denoising counts coincident points once.
 inline double sampled_mean_spacing(const std::vector<Vec3>& p, std::size_t samples)
 {
   typedef CGAL::Simple_cartesian<double> K;
@@ -76,13 +77,19 @@ inline double sampled_mean_spacing(const std::vector<Vec3>& p, std::size_t sampl
   std::size_t counted = 0;
   for (std::size_t s = 0; s < m; ++s) {
     const std::size_t i = (s * n) / m;
-    Search search(tree, pts[i], 2, 0, true, distance);
-    for (auto it = search.begin(); it != search.end(); ++it)
-      if (it->first != i) {
-        sum += std::sqrt(it->second);
-        ++counted;
+    bool found = false;
+    for (std::size_t want = 2; !found; want *= 8) { // more neighbours while all are copies
+      Search search(tree, pts[i], (unsigned int)(std::min)(want, n), 0, true, distance);
+      for (auto it = search.begin(); it != search.end(); ++it)
+        if (it->first != i && it->second > 0) {
+          sum += std::sqrt(it->second);
+          ++counted;
+          found = true;
+          break;
+        }
+      if (want >= n)
         break;
-      }
+    }
   }
   return counted > 0 ? sum / double(counted) : 0.0;
 }
