@@ -97,6 +97,7 @@ namespace CGAL {
    \return `true` on completion, `false` if the callback cancelled; then nothing was written.
    \throw CGAL::Point_set_EMD_3::Invalid_input as `point_set_laplacian_matrix()`, and for a
           zero or non-finite normal.
+   \throw CGAL::Point_set_EMD_3::Numerical_failure if a value of the signal is not finite.
 */
 template <typename ConcurrencyTag, typename PointRange,
           typename NamedParameters = parameters::Default_named_parameters>

@@ -427,9 +427,6 @@ public:
                                              feature_operator ? &normal_factor : nullptr))
       return false;
     std::vector<double> f = internal::laplacian_signal(*geometry, L, normals);
-    for (double x : f)
-      if (!std::isfinite(x))
-        throw Numerical_failure("the signal of Eq. 2-3 is not finite");
 
     Eigen::SparseMatrix<double> L_envelope;
     if (feature_aware) {
@@ -506,10 +503,11 @@ public:
   const std::vector<Vector>& normals() const { return coincident().any() ? m_input_normals : m_normals; }
   /// Sifting iterations per IMF (1 for Algorithm 2).
   const std::vector<std::size_t>& sifting_iterations() const { return m_result.sifting_iterations; }
-  /// The σ of the feature-aware operator's offset gate: the user's `noise_level`
-  /// (at least 0.003 times the mean spacing), or the noise of the points about their own sheet, estimated (the RMS offset,
-  /// along a point's normal, of its neighbours of like normal from the level of its
-  /// sheet, trimmed at 3σ and iterated to a fixed point); 0 when the operator is off.
+  /// The σ of the feature-aware operator's offset gate: the user's `noise_level` (at
+  /// least 0.003 times the mean spacing), or the noise of the points about their own
+  /// sheet, estimated (the RMS offset, along a point's normal, of its neighbours of like
+  /// normal from the level of its sheet, trimmed at 3σ and iterated to a fixed point);
+  /// 0 when the operator is off.
   double noise_level() const { return m_noise; }
   /// The angular scale, in degrees, of the filter of the feature-aware normals: the
   /// user's `normal_filter_angle`, or the one chosen from the normals' scatter; 0 when

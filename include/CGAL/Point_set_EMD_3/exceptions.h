@@ -30,15 +30,16 @@ public:
 /// Thrown when a numerical step fails on an input that was accepted: a solver
 /// failed (the reconstruction system of Eq. 12 could not be set up or factorised,
 /// or its iterations did not converge and the exact factorisation that replaces them
-/// failed too), or a non-finite value appeared (in an envelope of Eq. 9 or 18-19, or
-/// in a reconstructed position). Thrown by
-/// `Point_set_mode_decomposition::compute()` (envelopes),
+/// failed too), or a non-finite value appeared (in the signal of Eq. 2-3, in an
+/// envelope of Eq. 9 or 18-19, or in a reconstructed position). Thrown by
+/// `Point_set_mode_decomposition::compute()` (signal, envelopes),
 /// `Point_set_mode_decomposition::reconstruct()`,
 /// `Point_set_mode_decomposition::prepare_resynthesis()`,
+/// `CGAL::compute_laplacian_signal()` (signal),
 /// `CGAL::emd_decompose_point_set()`, `CGAL::emd_detect_feature_points()`,
 /// `CGAL::emd_smooth_point_set()` and `CGAL::emd_enhance_point_set()`; not by
-/// `CGAL::compute_structure_measure()`, `CGAL::point_set_laplacian_matrix()` or
-/// `CGAL::compute_laplacian_signal()`. As for `Invalid_input`, nothing the caller
+/// `CGAL::compute_structure_measure()` or `CGAL::point_set_laplacian_matrix()`. As
+/// for `Invalid_input`, nothing the caller
 /// owns has been written: points and property maps are left as they were, and a
 /// `Point_set_mode_decomposition` keeps the decomposition it had.
 class Numerical_failure : public std::runtime_error

@@ -18,6 +18,7 @@
 
 #include <Eigen/Sparse>
 
+#include <cmath>
 #include <sstream>
 #include <vector>
 
@@ -118,14 +119,18 @@ bool laplacian(const Local_geometry& g, double alpha, const std::vector<double>&
                                             progress, normal_factor);
 }
 
-/// Signal f_i = n_i · δ_i (Eq. 2) with δ = L P (Eq. 3).
+/// Signal f_i = n_i · δ_i (Eq. 2) with δ = L P (Eq. 3). Throws `Numerical_failure` if a
+/// value is not finite.
 inline std::vector<double> laplacian_signal(const Local_geometry& g, const Sp_row_matrix& L,
                                             const std::vector<Vec3>& normals)
 {
   const std::vector<Vec3> delta = laplacian_coordinates(g.cloud, L);
   std::vector<double> f(g.size());
-  for (std::size_t i = 0; i < g.size(); ++i)
+  for (std::size_t i = 0; i < g.size(); ++i) {
     f[i] = normals[i].dot(delta[i]);
+    if (!std::isfinite(f[i]))
+      throw Numerical_failure("the signal of Eq. 2-3 is not finite");
+  }
   return f;
 }
 
