@@ -19,6 +19,7 @@
 #include <CGAL/Point_set_EMD_3/Point_set_mode_decomposition.h>
 #include <CGAL/point_set_laplacian_matrix.h>
 
+#include <algorithm>
 #include <cstring>
 #include <functional>
 #include <limits>
@@ -158,19 +159,12 @@ static void test_input_order()
 
 static bool all_finite(const std::vector<double>& v)
 {
-  for (double x : v)
-    if (!std::isfinite(x))
-      return false;
-  return true;
+  return std::all_of(v.begin(), v.end(), [](double x) { return std::isfinite(x); });
 }
 
-static bool all_finite(const std::vector<Point>& v)
-{
-  for (const Point& p : v)
-    if (!std::isfinite(p.x()) || !std::isfinite(p.y()) || !std::isfinite(p.z()))
-      return false;
-  return true;
-}
+static bool finite_point(const Point& p) { return std::isfinite(p.x()) && std::isfinite(p.y()) && std::isfinite(p.z()); }
+
+static bool all_finite(const std::vector<Point>& v) { return std::all_of(v.begin(), v.end(), finite_point); }
 
 // Runs `call` and reports whether it threw Invalid_input (printing its message).
 template <typename Call>
@@ -581,7 +575,6 @@ static bool same_bits(const std::vector<Point>& a, const std::vector<Point>& b)
   return true;
 }
 
-static bool finite_point(const Point& p) { return std::isfinite(p.x()) && std::isfinite(p.y()) && std::isfinite(p.z()); }
 
 /// Outcomes of the calls, by kind of cloud.
 struct Tally
@@ -664,9 +657,6 @@ static void run_all(Tally& t, const std::string& kind, const std::vector<Point>&
     t, kind, "Point_set_mode_decomposition", [&] {
       EMD::Point_set_mode_decomposition<CGAL::Sequential_tag> d;
       d.compute(idx, kk, np.point_map(pm));
-      const auto all_finite = [](const std::vector<double>& v) {
-        return std::all_of(v.begin(), v.end(), [](double x) { return std::isfinite(x); });
-      };
       bool ok = d.size() == n && all_finite(d.signal()) && all_finite(d.residue()) && all_finite(d.structure_measure());
       for (std::size_t l = 0; l < d.number_of_imfs(); ++l)
         ok = ok && all_finite(d.imf(l));
@@ -683,7 +673,7 @@ static void run_all(Tally& t, const std::string& kind, const std::vector<Point>&
   attempt(
     t, kind, "emd_smooth_point_set", [&] {
       CGAL::emd_smooth_point_set<CGAL::Sequential_tag>(idx, kk, np.point_map(pm));
-      return std::all_of(p.begin(), p.end(), [](const Point& q) { return finite_point(q); });
+      return all_finite(p);
     },
     untouched);
   p = pts;
@@ -691,7 +681,7 @@ static void run_all(Tally& t, const std::string& kind, const std::vector<Point>&
     t, kind, "emd_enhance_point_set", [&] {
       CGAL::emd_enhance_point_set<CGAL::Sequential_tag>(idx, kk,
                                                         EMD::parameters::scaling_coefficients(std::vector<double>{1.5, 1.2}, np.point_map(pm)));
-      return std::all_of(p.begin(), p.end(), [](const Point& q) { return finite_point(q); });
+      return all_finite(p);
     },
     untouched);
   p = pts;
