@@ -11,6 +11,7 @@
 
 #include <CGAL/Point_set_EMD_3/internal/concurrency.h>
 #include <CGAL/Point_set_EMD_3/internal/crease_normals.h>
+#include <CGAL/Point_set_EMD_3/internal/face_orientation.h>
 #include <CGAL/Point_set_EMD_3/internal/gaussian_weights.h>
 #include <CGAL/Point_set_EMD_3/internal/local_geometry.h>
 #include <CGAL/Point_set_EMD_3/internal/point_cloud.h>
@@ -305,9 +306,11 @@ inline double default_normal_filter_angle(double scatter)
 /// The normals of the feature-aware operator, over the neighbourhoods `nb` (larger
 /// than the decomposition's: see `feature_neighborhood_size()`), starting from the
 /// oriented normals `oriented` and judged against the noise level `noise`:
-/// shifted neighbourhoods, crease normals (`crease_normals()`), three passes of
-/// filtering, then five rounds of face votes each followed by one pass of filtering.
-/// Oriented like `oriented`. (Five passes first cost more time; three rounds lost to
+/// shifted neighbourhoods, whole faces oriented by their positions if `orient_faces`
+/// (`orient_faces_by_positions()`; for normals a spanning tree oriented, not the
+/// user's), crease normals (`crease_normals()`), three passes of filtering, then five
+/// rounds of face votes each followed by one pass of filtering. Oriented like
+/// `oriented`, but for the faces reversed. (Five passes first cost more time; three rounds lost to
 /// Algorithm 1 near the edges of test_denoising's capped cylinder; measurements:
 /// benchmark/README.md, "What was built, and what was tried" and "Oriented normals and
 /// thin sheets (3256c4e)".)
@@ -317,11 +320,14 @@ inline double default_normal_filter_angle(double scatter)
 template <typename ConcurrencyTag>
 std::vector<Vec3> feature_aware_normals(const Local_points& cloud, const Neighborhood& nb,
                                         const std::vector<Vec3>& oriented, double noise,
-                                        double filter_angle = 0, double* used_angle = nullptr)
+                                        double filter_angle = 0, double* used_angle = nullptr,
+                                        bool orient_faces = false)
 {
   const double angle = 30.0 * CGAL_PI / 180.0;
   const double s = noise > 0 ? noise : 1.0; // the caller floors the noise (noise_floor())
   std::vector<Vec3> normals = shifted_neighborhood_normals<ConcurrencyTag>(cloud, nb, oriented);
+  if (orient_faces)
+    orient_faces_by_positions(cloud, nb, normals, s);
   const double degrees = filter_angle > 0 ? filter_angle : default_normal_filter_angle(normal_scatter(nb, normals));
   if (used_angle)
     *used_angle = degrees;

@@ -49,7 +49,7 @@ bool feature_operator_inputs(const Local_geometry& geometry, Neighborhood& featu
   std::vector<double>().swap(feature_nb.squared_distance); // only the indices are used
   if (!user_normals || !s.use_given_normals)
     normals = feature_aware_normals<ConcurrencyTag>(geometry.cloud, feature_nb, normals, noise,
-                                                    s.normal_filter_angle, &out.filter_angle);
+                                                    s.normal_filter_angle, &out.filter_angle, !user_normals);
   if (!progress.report(0.6))
     return false;
   // Thin sheets: the spanning tree orients both sides alike, so the sides are
