@@ -4,11 +4,14 @@
 // (Eq. 4, 8) on planes and spheres at two densities, the structure measure
 // (Eq. 13-16) on planes and cubes, the sign of the signal (Eq. 2) on bumps, the
 // estimated normals against CGAL::jet_estimate_normals, Sequential_tag
-// against Parallel_tag, and two internal shortcuts against what they replace
-// (the k nearest neighbours taken from a wider search; exp of the Gaussian weights).
+// against Parallel_tag, two internal shortcuts against what they replace
+// (the k nearest neighbours taken from a wider search; exp of the Gaussian weights),
+// and the orientation of whole faces by positions against the true normals.
 
+#include "EMD_test_cad_shapes.h"
 #include "EMD_test_util.h"
 
+#include <CGAL/Point_set_EMD_3/internal/face_orientation.h>
 #include <CGAL/Point_set_EMD_3/internal/gaussian_weights.h>
 #include <CGAL/Point_set_EMD_3/internal/point_cloud.h>
 #include <CGAL/compute_laplacian_signal.h>
@@ -302,6 +305,59 @@ static void test_internal_shortcuts()
   check(tiny, "exp_nonpositive() of NaN, -inf and -1e6 lies in [0, 1e-300]");
 }
 
+// internal/face_orientation.h on noisy points (σ = 0.5 h) with their true outward
+// normals, one face of which is reversed as a spanning tree reverses it: the long face
+// of a 30° wedge (whose normals turn by 150° across the apex) and a face of the
+// octahedron are turned back (all but at most 1 point in 1000); with no face reversed
+// the wedge, the cube and the sphere are left bitwise as they were.
+static void test_face_orientation()
+{
+  std::cout << "Faces oriented by their positions" << std::endl;
+  namespace I = EMD::internal;
+  namespace cad = EMD_test::cad;
+  const std::size_t n = 8000;
+  const auto run = [&](const cad::Shape& shape, const std::string& name, bool reverse_one) {
+    const double h = shape.spacing(n);
+    std::vector<cad::V3> p, truth;
+    shape.sample(n, 77, p, truth);
+    Random rng(5);
+    I::Local_points cloud;
+    for (const cad::V3& q : p)
+      cloud.local.emplace_back(q.x() + rng.gaussian(0.5 * h), q.y() + rng.gaussian(0.5 * h), q.z() + rng.gaussian(0.5 * h));
+    I::Progress progress;
+    I::Neighborhood nb;
+    I::compute_neighborhood<CGAL::Sequential_tag>(cloud, 60, nb, progress);
+    // the face of the first point, reversed: the points whose true normal is its
+    std::vector<I::Vec3> normals(truth.begin(), truth.end());
+    std::size_t reversed = 0;
+    if (reverse_one)
+      for (std::size_t i = 0; i < n; ++i)
+        if (truth[i].dot(truth[0]) > 0.999) {
+          normals[i] = -normals[i];
+          ++reversed;
+        }
+    const std::vector<I::Vec3> before = normals;
+    const std::size_t changed = I::orient_faces_by_positions(cloud, nb, normals, 0.5 * h);
+    std::size_t agree = 0;
+    for (std::size_t i = 0; i < n; ++i)
+      agree += normals[i].dot(truth[i]) > 0;
+    const double wrong = double(std::min(agree, n - agree)) / double(n); // up to the global sign
+    // a point of a few at the vertices may take its orientation from another face's
+    // points (the octahedron: 2 of 8000)
+    if (reverse_one)
+      check(reversed > 500 && wrong <= 0.001,
+            "  " + name + ", one face of " + std::to_string(reversed) + " points reversed: turned back (share wrong)",
+            wrong);
+    else
+      check(changed == 0 && normals == before, "  " + name + ", no face reversed: left as it was");
+  };
+  run(cad::wedge(), "wedge", true);
+  run(cad::octahedron(), "octahedron", true);
+  run(cad::wedge(), "wedge", false);
+  run(cad::cube(), "cube", false);
+  run(cad::sphere(), "sphere", false);
+}
+
 int main()
 {
   test_laplacian_consistency();
@@ -310,5 +366,6 @@ int main()
   test_normals_against_jet();
   test_sequential_equals_parallel();
   test_internal_shortcuts();
+  test_face_orientation();
   return finish("test_operators");
 }
