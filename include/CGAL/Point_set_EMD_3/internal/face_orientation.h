@@ -20,6 +20,7 @@
 #include <cstdint>
 #include <functional>
 #include <queue>
+#include <unordered_map>
 #include <utility>
 #include <vector>
 
@@ -132,7 +133,8 @@ inline std::size_t orient_faces_by_positions(const Local_points& cloud, const Ne
   {
     double ab = 0, ab2 = 0, ba = 0, ba2 = 0, dot = 0, count = 0;
   };
-  std::vector<Evidence> evidence(m * m);
+  std::unordered_map<std::uint64_t, Evidence> evidence; // by a m + b; few pairs of faces meet
+  const std::uint64_t mm = std::uint64_t(m);
   for (std::size_t i = 0; i < n; ++i) {
     const std::size_t fi = large_index[face[i]];
     if (fi == none)
@@ -143,7 +145,7 @@ inline std::size_t orient_faces_by_positions(const Local_points& cloud, const Ne
         continue;
       const Vec3 d = cloud.local[j] - cloud.local[i];
       const double oi = normals[i].dot(d), oj = -normals[j].dot(d); // each normal towards the other's point
-      Evidence& e = evidence[(std::min)(fi, fj) * m + (std::max)(fi, fj)];
+      Evidence& e = evidence[std::uint64_t((std::min)(fi, fj)) * mm + std::uint64_t((std::max)(fi, fj))];
       const double ab = fi < fj ? oi : oj, ba = fi < fj ? oj : oi;
       e.ab += ab;
       e.ab2 += ab * ab;
@@ -169,20 +171,20 @@ inline std::size_t orient_faces_by_positions(const Local_points& cloud, const Ne
     v.normalize();
   const double cos_parallel = std::cos(settings.parallel_angle * CGAL_PI / 180.0);
   std::vector<Link> links;
-  for (std::size_t a = 0; a < m; ++a)
-    for (std::size_t b = a + 1; b < m; ++b) {
-      const Evidence& e = evidence[a * m + b];
-      if (e.count < double(settings.min_pairs))
-        continue;
-      const double c = e.count, mab = e.ab / c, mba = e.ba / c;
-      const double sab = std::sqrt((std::max)(0.0, e.ab2 / c - mab * mab) / c);
-      const double sba = std::sqrt((std::max)(0.0, e.ba2 / c - mba * mba) / c);
-      const double z = (std::min)(std::abs(mab) / (std::max)(sab, 1e-300), std::abs(mba) / (std::max)(sba, 1e-300));
-      const double least = std::abs(mean[a].dot(mean[b])) > cos_parallel ? settings.parallel_offset * max_offset
-                                                                          : settings.min_offset * spacing;
-      const bool counts = z > settings.min_z && (std::min)(std::abs(mab), std::abs(mba)) > least;
-      links.push_back({counts ? (std::min)(z, std::sqrt(c)) : 1e-9 * c, a, b, counts ? mab * mba < 0 : e.dot < 0});
-    }
+  for (const auto& entry : evidence) {
+    const std::size_t a = std::size_t(entry.first / mm), b = std::size_t(entry.first % mm);
+    const Evidence& e = entry.second;
+    if (e.count < double(settings.min_pairs))
+      continue;
+    const double c = e.count, mab = e.ab / c, mba = e.ba / c;
+    const double sab = std::sqrt((std::max)(0.0, e.ab2 / c - mab * mab) / c);
+    const double sba = std::sqrt((std::max)(0.0, e.ba2 / c - mba * mba) / c);
+    const double z = (std::min)(std::abs(mab) / (std::max)(sab, 1e-300), std::abs(mba) / (std::max)(sba, 1e-300));
+    const double least = std::abs(mean[a].dot(mean[b])) > cos_parallel ? settings.parallel_offset * max_offset
+                                                                        : settings.min_offset * spacing;
+    const bool counts = z > settings.min_z && (std::min)(std::abs(mab), std::abs(mba)) > least;
+    links.push_back({counts ? (std::min)(z, std::sqrt(c)) : 1e-9 * c, a, b, counts ? mab * mba < 0 : e.dot < 0});
+  }
   std::sort(links.begin(), links.end(), [](const Link& x, const Link& y) {
     return x.weight != y.weight ? x.weight > y.weight : (x.a != y.a ? x.a < y.a : x.b < y.b);
   });
