@@ -39,7 +39,7 @@ struct Face_orientation_settings
   std::size_t plane_points = 10; ///< from this size on, the offset from the face's plane counts too
   std::size_t large_face = 200;  ///< points of a face whose orientation is decided by the evidence
   std::size_t min_pairs = 10;    ///< neighbour pairs across two large faces for any evidence
-  double min_z = 4;              ///< z-score of both mean offsets, at least, for the evidence to count
+  double min_z = 8;              ///< z-score of both mean offsets, at least, for the evidence to count (4 reversed half the octahedron at σ = 2 h)
   double min_offset = 0.3;       ///< both mean offsets at least this many nearest-neighbour distances ...
   double parallel_angle = 60;    ///< ... or, between faces whose lines lie within this many degrees,
   double parallel_offset = 2;    ///< this many times a joining point's offset bound
