@@ -43,6 +43,7 @@ struct Face_orientation_settings
   double min_offset = 0.3;       ///< both mean offsets at least this many nearest-neighbour distances ...
   double parallel_angle = 60;    ///< ... or, between faces whose lines lie within this many degrees,
   double parallel_offset = 2;    ///< this many times a joining point's offset bound
+  double perpendicular = 0.2;    ///< a flip does not count between faces whose mean normals' |cos| is below this
 };
 
 /// Orients the faces of `normals` (unit, oriented by a spanning tree) by the positions
@@ -54,17 +55,25 @@ struct Face_orientation_settings
 ///    offset bound of the point's tangent plane and (from `plane_points` on) of the
 ///    face's plane (its mean normal through its centroid).
 /// 2. Evidence across two large faces a and b: over their neighbour pairs, the mean
-///    offset of b's points along a's normals and of a's points along b's normals.
-///    Consistent normals make both negative at a convex edge and both positive at a
-///    concave one; a flipped face makes their signs differ. Evidence counts when both
-///    means are significant (`min_z`) and not small (`min_offset`; between faces of
-///    nearly parallel lines, `parallel_offset` times the offset bound of step 1);
-///    otherwise the pair keeps the tree's relation (the sign of the mean n_i·n_j). A
-///    mean per side, not a mean of per-pair products: pieces of one plane give every
-///    product the same sign, -(n·d)², and would read as flipped. The parallel bound:
-///    where the growth itself drew the border (pieces of a curved face), the pairs
-///    across it are the points that failed the offset bound, so their means reach it
-///    with opposite signs and read as flipped too (a sphere lost 21-77 % without it).
+///    offset of b's points from a's plane and of a's points from b's plane (each face's
+///    mean normal through its centroid). Consistent normals make both negative at a
+///    convex edge and both positive at a concave one; a flipped face makes their signs
+///    differ. Evidence counts when both means are significant (`min_z`) and not small
+///    (`min_offset`; between faces of nearly parallel lines, `parallel_offset` times
+///    the offset bound of step 1), and a flip only between faces that are not nearly
+///    perpendicular (`perpendicular`); otherwise the pair keeps the tree's relation
+///    (not the sign of the mean n_i·n_j, which is noise between perpendicular faces).
+///    A mean per side, not a mean of per-pair products: pieces of one plane give every
+///    product the same sign, -(n·d)², and would read as flipped. Offsets from the
+///    faces' planes, not from each point's tangent plane: a rounded edge lies below
+///    both planes, while from its own blended normals the flat face next to it looks
+///    above (under heavy noise that read a convex octahedron edge as flipped). The
+///    parallel bound: where the growth itself drew the border (pieces of a curved
+///    face), the pairs across it are the points that failed the offset bound, so their
+///    means reach it with opposite signs and read as flipped too (a sphere lost
+///    21-77 % without it). The perpendicular bound: the prism's caps and sides read
+///    flipped at σ = 3 h (+3 %), and a thin part's flipped face is found from the face
+///    across its sharp end.
 /// 3. A spanning forest of the large faces, strongest evidence first (each link's
 ///    weight the smaller z-score, at most the square root of its pairs, so that a few
 ///    pairs cannot outweigh many), each component keeping its largest face as it is.
@@ -131,8 +140,18 @@ inline std::size_t orient_faces_by_positions(const Local_points& cloud, const Ne
   // 2. evidence across pairs of large faces (a < b)
   struct Evidence
   {
-    double ab = 0, ab2 = 0, ba = 0, ba2 = 0, dot = 0, count = 0;
+    double ab = 0, ab2 = 0, ba = 0, ba2 = 0, count = 0;
   };
+  std::vector<Vec3> mean(m, Vec3::Zero()), centroid(m, Vec3::Zero()); // the large faces' planes
+  for (std::size_t i = 0; i < n; ++i)
+    if (large_index[face[i]] != none) {
+      mean[large_index[face[i]]] += normals[i];
+      centroid[large_index[face[i]]] += cloud.local[i];
+    }
+  for (std::size_t f = 0; f < m; ++f) {
+    mean[f].normalize();
+    centroid[f] /= double(size[large[f]]);
+  }
   std::unordered_map<std::uint64_t, Evidence> evidence; // by a m + b; few pairs of faces meet
   const std::uint64_t mm = std::uint64_t(m);
   for (std::size_t i = 0; i < n; ++i) {
@@ -143,15 +162,14 @@ inline std::size_t orient_faces_by_positions(const Local_points& cloud, const Ne
       const std::size_t j = nb.neighbors(i)[a], fj = large_index[face[j]];
       if (fj == none || fj == fi)
         continue;
-      const Vec3 d = cloud.local[j] - cloud.local[i];
-      const double oi = normals[i].dot(d), oj = -normals[j].dot(d); // each normal towards the other's point
+      const double oi = mean[fi].dot(cloud.local[j] - centroid[fi]); // j from i's face's plane
+      const double oj = mean[fj].dot(cloud.local[i] - centroid[fj]);
       Evidence& e = evidence[std::uint64_t((std::min)(fi, fj)) * mm + std::uint64_t((std::max)(fi, fj))];
       const double ab = fi < fj ? oi : oj, ba = fi < fj ? oj : oi;
       e.ab += ab;
       e.ab2 += ab * ab;
       e.ba += ba;
       e.ba2 += ba * ba;
-      e.dot += normals[i].dot(normals[j]);
       e.count += 1;
     }
   }
@@ -163,12 +181,6 @@ inline std::size_t orient_faces_by_positions(const Local_points& cloud, const Ne
     std::size_t a, b;
     bool reverse;
   };
-  std::vector<Vec3> mean(m, Vec3::Zero()); // the large faces' mean normals
-  for (std::size_t i = 0; i < n; ++i)
-    if (large_index[face[i]] != none)
-      mean[large_index[face[i]]] += normals[i];
-  for (Vec3& v : mean)
-    v.normalize();
   const double cos_parallel = std::cos(settings.parallel_angle * CGAL_PI / 180.0);
   std::vector<Link> links;
   for (const auto& entry : evidence) {
@@ -180,10 +192,12 @@ inline std::size_t orient_faces_by_positions(const Local_points& cloud, const Ne
     const double sab = std::sqrt((std::max)(0.0, e.ab2 / c - mab * mab) / c);
     const double sba = std::sqrt((std::max)(0.0, e.ba2 / c - mba * mba) / c);
     const double z = (std::min)(std::abs(mab) / (std::max)(sab, 1e-300), std::abs(mba) / (std::max)(sba, 1e-300));
-    const double least = std::abs(mean[a].dot(mean[b])) > cos_parallel ? settings.parallel_offset * max_offset
-                                                                        : settings.min_offset * spacing;
-    const bool counts = z > settings.min_z && (std::min)(std::abs(mab), std::abs(mba)) > least;
-    links.push_back({counts ? (std::min)(z, std::sqrt(c)) : 1e-9 * c, a, b, counts ? mab * mba < 0 : e.dot < 0});
+    const double cos_ab = std::abs(mean[a].dot(mean[b]));
+    const double least = cos_ab > cos_parallel ? settings.parallel_offset * max_offset : settings.min_offset * spacing;
+    const bool flipped = mab * mba < 0;
+    const bool counts = z > settings.min_z && (std::min)(std::abs(mab), std::abs(mba)) > least &&
+                        !(flipped && cos_ab < settings.perpendicular);
+    links.push_back({counts ? (std::min)(z, std::sqrt(c)) : 1e-9 * c, a, b, counts && flipped});
   }
   std::sort(links.begin(), links.end(), [](const Link& x, const Link& y) {
     return x.weight != y.weight ? x.weight > y.weight : (x.a != y.a ? x.a < y.a : x.b < y.b);
