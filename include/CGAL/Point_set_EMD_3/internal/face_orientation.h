@@ -39,50 +39,48 @@ struct Face_orientation_settings
   std::size_t plane_points = 10; ///< from this size on, the offset from the face's plane counts too
   std::size_t large_face = 200;  ///< points of a face whose orientation is decided by the evidence
   std::size_t min_pairs = 10;    ///< neighbour pairs across two large faces for any evidence
-  double min_z = 8;              ///< z-score of both mean offsets, at least, for the evidence to count (4 reversed half the octahedron at σ = 2 h)
-  double min_offset = 0.3;       ///< both mean offsets at least this many nearest-neighbour distances ...
+  double min_z = 8;              ///< both mean offsets above this many standard errors for the evidence to count (4 reversed half the octahedron at σ = 2 h)
+  double min_offset = 0.3;       ///< both mean offsets above this many nearest-neighbour distances ...
   double parallel_angle = 60;    ///< ... or, between faces whose lines lie within this many degrees,
   double parallel_offset = 2;    ///< this many times a joining point's offset bound
-  double perpendicular = 0.2;    ///< a flip does not count between faces whose mean normals' |cos| is below this
+  double perpendicular = 0.2;    ///< a flip does not count between faces whose mean normals' |cos| is below this (the prism's caps and sides read flipped at σ = 3 h)
 };
 
 /// Orients the faces of `normals` (unit, oriented by a spanning tree) by the positions
-/// of `cloud`, over the nearest neighbours of `nb`; `noise` is the plane-fit σ̂.
-/// Returns the number of normals reversed; 0 leaves `normals` as they were.
+/// of `cloud`, over the `neighbors` nearest neighbours of `nb`; `noise` is the plane-fit
+/// σ̂. Returns the number of normals reversed; 0 leaves `normals` as they were. The
+/// offset bound is the larger of `offset_noise` σ̂ and `offset_spacing` times the mean
+/// nearest-neighbour distance; a face is large from `large_face` points on.
 ///
 /// 1. Faces, grown in index order: a neighbour joins if its normal lies within
 ///    `edge_angle` of the point's and `mean_angle` of the face's mean, and within the
 ///    offset bound of the point's tangent plane and (from `plane_points` on) of the
 ///    face's plane (its mean normal through its centroid).
-/// 2. Evidence across two large faces a and b: over their neighbour pairs, the mean
-///    offset of b's points from a's plane and of a's points from b's plane (each face's
-///    mean normal through its centroid). Consistent normals make both negative at a
-///    convex edge and both positive at a concave one; a flipped face makes their signs
-///    differ. Evidence counts when both means are significant (`min_z`) and not small
-///    (`min_offset`; between faces of nearly parallel lines, `parallel_offset` times
-///    the offset bound of step 1), and a flip only between faces that are not nearly
-///    perpendicular (`perpendicular`); otherwise the pair keeps the tree's relation
-///    (not the sign of the mean n_i·n_j, which is noise between perpendicular faces).
-///    A mean per side, not a mean of per-pair products: pieces of one plane give every
-///    product the same sign, -(n·d)², and would read as flipped. Offsets from the
-///    faces' planes, not from each point's tangent plane: a rounded edge lies below
-///    both planes, while from its own blended normals the flat face next to it looks
-///    above (under heavy noise that read a convex octahedron edge as flipped). The
-///    parallel bound: where the growth itself drew the border (pieces of a curved
-///    face), the pairs across it are the points that failed the offset bound, so their
-///    means reach it with opposite signs and read as flipped too (a sphere lost
-///    21-77 % without it). The perpendicular bound: the prism's caps and sides read
-///    flipped at σ = 3 h (+3 %), and a thin part's flipped face is found from the face
-///    across its sharp end.
-/// 3. A spanning forest of the large faces, strongest evidence first (each link's
-///    weight the smaller z-score, at most the square root of its pairs, so that a few
-///    pairs cannot outweigh many), each component keeping its largest face as it is.
+/// 2. Evidence across two large faces a and b with `min_pairs` neighbour pairs or more:
+///    the mean offset of b's points from a's plane and of a's points from b's plane.
+///    Consistent normals make both negative at a convex edge and both positive at a
+///    concave one; a flipped face makes their signs differ. Evidence counts when both
+///    means exceed `min_z` times their standard errors (a pseudo z-score: a point is
+///    counted once per neighbour across, so the pairs are not independent; the
+///    threshold was set by measurement) and exceed `min_offset` nearest-neighbour
+///    distances (between faces whose lines lie within `parallel_angle`,
+///    `parallel_offset` times the offset bound, since there the growth itself drew the
+///    border); a flip counts only between faces whose mean normals' |cos| is at least
+///    `perpendicular`. Otherwise the pair keeps the tree's orientation. Means per side,
+///    from the faces' planes: per-pair products read pieces of one plane as flipped,
+///    and offsets from each point's tangent plane read a rounded convex edge as
+///    concave from its blended normals (benchmark/README.md, the two sections on
+///    orienting faces).
+/// 3. A spanning forest of the large faces, counting links first, strongest first (each
+///    link's weight the smaller pseudo z-score, at most the square root of its pairs,
+///    so that a few pairs cannot outweigh many), then the others at a negligible
+///    weight; each component keeps its largest face as it is.
 /// 4. If no large face is reversed, nothing changes. Otherwise the large faces are
-///    reversed as decided, every other point takes its orientation from them by a
-///    spanning tree over weights 1 - |n_i·n_j| (as the spanning tree of
-///    `orient_normals_by_spanning_tree()`, grown from every large face at once), and
-///    the whole cloud is reversed if the highest point's normal then points down (the
-///    convention of that tree).
+///    reversed as decided, the other points that their nearest-neighbour lists reach
+///    take their orientation from them by a spanning tree over weights 1 - |n_i·n_j|
+///    (as in `orient_normals_by_spanning_tree()`, grown from every large face at once;
+///    points it does not reach keep theirs), and the whole cloud is reversed if the
+///    highest point's normal then points down (the convention of that tree).
 inline std::size_t orient_faces_by_positions(const Local_points& cloud, const Neighborhood& nb,
                                              std::vector<Vec3>& normals, double noise,
                                              const Face_orientation_settings& settings = Face_orientation_settings())

@@ -310,10 +310,11 @@ inline double default_normal_filter_angle(double scatter)
 /// (`orient_faces_by_positions()`; for normals a spanning tree oriented, not the
 /// user's), crease normals (`crease_normals()`), three passes of filtering, then five
 /// rounds of face votes each followed by one pass of filtering. Oriented like
-/// `oriented`, but for the faces reversed. (Five passes first cost more time; three rounds lost to
-/// Algorithm 1 near the edges of test_denoising's capped cylinder; measurements:
-/// benchmark/README.md, "What was built, and what was tried" and "Oriented normals and
-/// thin sheets (3256c4e)".)
+/// `oriented` unless the face step reversed faces (it then re-orients the cloud from
+/// them). (Five passes first cost more time; three rounds lost to Algorithm 1 near
+/// the edges of test_denoising's capped cylinder; measurements: benchmark/README.md,
+/// "What was built, and what was tried" and "Oriented normals and thin sheets
+/// (3256c4e)".)
 ///
 /// The filter's angular scale is `filter_angle` degrees, or if that is 0
 /// `default_normal_filter_angle()`; the angle used is written to `used_angle`.
