@@ -12,6 +12,8 @@
 #include "EMD_test_util.h"
 
 #include <CGAL/Point_set_EMD_3/internal/face_orientation.h>
+#include <CGAL/Point_set_EMD_3/internal/feature_normals.h>
+#include <CGAL/Point_set_EMD_3/internal/normals.h>
 #include <CGAL/Point_set_EMD_3/internal/gaussian_weights.h>
 #include <CGAL/Point_set_EMD_3/internal/point_cloud.h>
 #include <CGAL/compute_laplacian_signal.h>
@@ -358,6 +360,56 @@ static void test_face_orientation()
   run(cad::sphere(), "sphere", false);
 }
 
+// The same step inside feature_aware_normals(), from normals as the package gets them:
+// the 30° wedge's true normals with random signs, oriented by the spanning tree over
+// 15 neighbours (which steps across the apex, whose normals turn by 150°, and turns a
+// long face inward), at σ = 0.5 h. Far from the apex (8 h or more) the points' normals
+// must agree with the true outward ones (up to the global sign) with the step, and the
+// tree's must not (else the case tests nothing).
+static void test_face_orientation_in_feature_normals()
+{
+  std::cout << "Faces oriented by their positions, within the feature-aware normals" << std::endl;
+  namespace I = EMD::internal;
+  namespace cad = EMD_test::cad;
+  const std::size_t n = 8000;
+  const cad::Shape shape = cad::wedge();
+  const double h = shape.spacing(n);
+  std::vector<cad::V3> p, truth;
+  shape.sample(n, 77, p, truth);
+  Random rng(11);
+  I::Local_points cloud;
+  for (const cad::V3& q : p)
+    cloud.local.emplace_back(q.x() + rng.gaussian(0.5 * h), q.y() + rng.gaussian(0.5 * h), q.z() + rng.gaussian(0.5 * h));
+  I::Progress progress;
+  I::Neighborhood nb15, nb60;
+  I::compute_neighborhood<CGAL::Sequential_tag>(cloud, 15, nb15, progress);
+  I::compute_neighborhood<CGAL::Sequential_tag>(cloud, I::feature_neighborhood_size(15), nb60, progress);
+  std::vector<I::Vec3> oriented(truth.begin(), truth.end());
+  for (I::Vec3& v : oriented)
+    if (rng.uniform() < 0.5)
+      v = -v;
+  I::orient_normals_by_spanning_tree(cloud, nb15, oriented);
+  // the apex line: the extrusion's axis through the triangle's 30° corner
+  const double half = CGAL_PI / 12;
+  const I::Vec3 apex(-2.0 / 3.0 * std::cos(half), 0, 0);
+  const auto wrong_far = [&](const std::vector<I::Vec3>& normals) {
+    std::size_t far = 0, agree = 0;
+    for (std::size_t i = 0; i < n; ++i) {
+      const double dx = p[i].x() - apex.x(), dy = p[i].y() - apex.y();
+      if (std::sqrt(dx * dx + dy * dy) < 8 * h)
+        continue;
+      ++far;
+      agree += normals[i].dot(truth[i]) > 0;
+    }
+    return double(std::min(agree, far - agree)) / double(far);
+  };
+  const double noise = 0.5 * h;
+  const std::vector<I::Vec3> tree = I::feature_aware_normals<CGAL::Sequential_tag>(cloud, nb60, oriented, noise, 0, nullptr, false);
+  const std::vector<I::Vec3> faces = I::feature_aware_normals<CGAL::Sequential_tag>(cloud, nb60, oriented, noise, 0, nullptr, true);
+  check(wrong_far(tree) > 0.2, "  the tree alone: a long face reversed (share wrong 8 h or more from the apex)", wrong_far(tree));
+  check(wrong_far(faces) < 0.05, "  with the face step: turned back (share wrong 8 h or more from the apex)", wrong_far(faces));
+}
+
 int main()
 {
   test_laplacian_consistency();
@@ -367,5 +419,6 @@ int main()
   test_sequential_equals_parallel();
   test_internal_shortcuts();
   test_face_orientation();
+  test_face_orientation_in_feature_normals();
   return finish("test_operators");
 }
