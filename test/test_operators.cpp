@@ -307,6 +307,20 @@ static void test_internal_shortcuts()
   check(tiny, "exp_nonpositive() of NaN, -inf and -1e6 lies in [0, 1e-300]");
 }
 
+// n points sampled on `shape` (seed 77) with their true normals, and the same points
+// with Gaussian noise of 0.5 h drawn from `rng`, in local coordinates.
+static EMD::internal::Local_points noisy_sample(const EMD_test::cad::Shape& shape, std::size_t n, Random& rng,
+                                                std::vector<EMD_test::cad::V3>& p,
+                                                std::vector<EMD_test::cad::V3>& truth)
+{
+  const double h = shape.spacing(n);
+  shape.sample(n, 77, p, truth);
+  EMD::internal::Local_points cloud;
+  for (const EMD_test::cad::V3& q : p)
+    cloud.local.emplace_back(q.x() + rng.gaussian(0.5 * h), q.y() + rng.gaussian(0.5 * h), q.z() + rng.gaussian(0.5 * h));
+  return cloud;
+}
+
 // internal/face_orientation.h on noisy points (σ = 0.5 h) with their true outward
 // normals, one face of which is reversed as a spanning tree reverses it: the long face
 // of a 30° wedge (whose normals turn by 150° across the apex) and a face of the
@@ -321,11 +335,8 @@ static void test_face_orientation()
   const auto run = [&](const cad::Shape& shape, const std::string& name, bool reverse_one) {
     const double h = shape.spacing(n);
     std::vector<cad::V3> p, truth;
-    shape.sample(n, 77, p, truth);
     Random rng(5);
-    I::Local_points cloud;
-    for (const cad::V3& q : p)
-      cloud.local.emplace_back(q.x() + rng.gaussian(0.5 * h), q.y() + rng.gaussian(0.5 * h), q.z() + rng.gaussian(0.5 * h));
+    const I::Local_points cloud = noisy_sample(shape, n, rng, p, truth);
     I::Progress progress;
     I::Neighborhood nb;
     I::compute_neighborhood<CGAL::Sequential_tag>(cloud, 60, nb, progress);
@@ -375,11 +386,8 @@ static void test_face_orientation_in_feature_normals()
   const cad::Shape shape = cad::wedge();
   const double h = shape.spacing(n);
   std::vector<cad::V3> p, truth;
-  shape.sample(n, 77, p, truth);
   Random rng(11);
-  I::Local_points cloud;
-  for (const cad::V3& q : p)
-    cloud.local.emplace_back(q.x() + rng.gaussian(0.5 * h), q.y() + rng.gaussian(0.5 * h), q.z() + rng.gaussian(0.5 * h));
+  const I::Local_points cloud = noisy_sample(shape, n, rng, p, truth);
   I::Progress progress;
   I::Neighborhood nb15, nb60;
   I::compute_neighborhood<CGAL::Sequential_tag>(cloud, 15, nb15, progress);
